@@ -1,0 +1,1 @@
+//! facetwin: a digital twin of a longwall face's hydraulic support group.
