@@ -1,1 +1,14 @@
 //! facetwin: a digital twin of a longwall face's hydraulic support group.
+//!
+//! Subsystems: [`hydraulics`] (valve-controlled cylinder plant), [`load`] (friction and
+//! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
+//! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
+//! [`metrics`], and [`paper`] (the reproduction of the seed paper's results).
+
+pub mod control;
+pub mod hydraulics;
+pub mod load;
+pub mod metrics;
+pub mod reference;
+pub mod scenario;
+pub mod sim;

@@ -1,0 +1,238 @@
+//! The robust output-feedback controller (ROC): high-order differentiator + RBF compensator +
+//! backstepping (paper eqs 12–29), using only the measured rod position.
+//!
+//! Per sample, with ẑ from the differentiator (eq 12) and the reference y_d:
+//!
+//! e_1 = ẑ_1 − y_d                                   (eq 16)
+//! α_1 = −k_1·e_1 − s_0 + ẏ_d                        (eq 18, s = sync coupling)
+//! e_2 = ẑ_2 − α_1                                   (eq 19)
+//! α_2 = −e_1 − k_2·e_2 + α̇_1                       (eq 22; the printed "x_2" is α_2)
+//! e_3 = ẑ_3 − α_2                                   (eq 23)
+//! u = (−f_2·ẑ_2 − f_3·ẑ_3 − H − D̂ + α̇_2 − e_2 − k_3·e_3 − ε_N·sat(e_3/φ)) / f_1   (eq 26)
+//! dŴ/dt = γ·e_3·h(λ) (eq 29, with leakage and projection, see [`super::rbf`])
+//!
+//! α̇_1 and α̇_2 are formed analytically from ẑ and the reference derivatives
+//! (α̇_1 = −k_1·ė_1 − s_1 + ÿ_d, α̇_2 = −ė_1 − k_2·(ẑ_3 − α̇_1) + α̈_1,
+//! α̈_1 = −k_1·ë_1 − s_2 + y⃛_d), never by numerical differentiation.
+//!
+//! Departures from the printed law, each a setting:
+//! * ε_N·sign(e_3) becomes ε_N·sat(e_3/φ) (boundary layer φ): a discrete-time sign term at
+//!   0.5–5 ms chatters the valve.
+//! * Delay handling: with a known loop latency h (computation delay + valve lag, which at
+//!   frequencies well below 1/τ acts like a delay τ), the law is evaluated on the state
+//!   predicted h ahead by the differentiator's own Taylor series and on y_d(t + h).
+//! * Adaptation is frozen while the command is saturated (no learning of what the valve
+//!   could not deliver).
+//!
+//! Units: e_1 [m], e_2 [m/s], e_3 [m/s²], D̂ [m/s³], u [V], k_i [1/s].
+
+use super::differentiator::{Discretisation, LevantDifferentiator};
+use super::model::NominalModel;
+use super::rbf::{RbfConfig, RbfNetwork, MAX_INPUTS};
+use super::{ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate};
+use serde::Serialize;
+
+/// A signal that can feed the compensator's input λ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum RbfSignal {
+    /// ẑ_1 [m].
+    Position,
+    /// ẑ_2 [m/s].
+    Velocity,
+    /// ẑ_3 [m/s²].
+    Acceleration,
+    /// e_1 [m].
+    PositionError,
+    /// e_2 [m/s].
+    VelocityError,
+    /// ẏ_d [m/s].
+    ReferenceVelocity,
+}
+
+/// Differentiator settings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HodConfig {
+    /// Order n (estimates n derivatives; n ≥ 2 for the ROC, which needs ÿ).
+    pub order: usize,
+    /// Base gains λ_1…λ_{n+1}, first line first.
+    pub lambdas: Vec<f64>,
+    /// Lipschitz constant L ≥ |y⁽ⁿ⁺¹⁾| [m/sⁿ⁺¹].
+    pub lipschitz: f64,
+    /// Internal steps per sample.
+    pub substeps: usize,
+    /// Discretisation.
+    pub discretisation: Discretisation,
+}
+
+/// ROC settings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RocConfig {
+    /// k_1 [1/s].
+    pub k1_per_s: f64,
+    /// k_2 [1/s].
+    pub k2_per_s: f64,
+    /// k_3 [1/s].
+    pub k3_per_s: f64,
+    /// ε_N [m/s³].
+    pub robust_gain_m_s3: f64,
+    /// Boundary layer φ of the robust term [m/s²].
+    pub robust_boundary_m_s2: f64,
+    /// Prediction horizon h for delay handling [s] (0 = none).
+    pub prediction_horizon_s: f64,
+    /// Differentiator.
+    pub hod: HodConfig,
+    /// Compensator switch.
+    pub nnc_enabled: bool,
+    /// Compensator network.
+    pub nnc: RbfConfig,
+    /// Compensator inputs and the scale each is divided by (λ_d = signal/scale).
+    pub nnc_inputs: Vec<(RbfSignal, f64)>,
+    /// The controller's nominal cylinder model.
+    pub model: NominalModel,
+    /// Output limit [V].
+    pub command_limit_v: f64,
+    /// Sample period [s].
+    pub sample_period_s: f64,
+    /// Cross-coupling.
+    pub sync: SyncConfig,
+}
+
+/// The ROC.
+#[derive(Debug, Clone)]
+pub struct RocController {
+    cfg: RocConfig,
+    hod: LevantDifferentiator,
+    nnc: RbfNetwork,
+}
+
+impl RocController {
+    /// A controller with the differentiator uninitialised and zero weights.
+    pub fn new(cfg: RocConfig) -> Self {
+        let h = &cfg.hod;
+        let hod = LevantDifferentiator::new(
+            h.order,
+            &h.lambdas,
+            h.lipschitz,
+            cfg.sample_period_s,
+            h.substeps,
+            h.discretisation,
+        );
+        let nnc = RbfNetwork::new(cfg.nnc);
+        Self { cfg, hod, nnc }
+    }
+
+    /// The compensator's weights.
+    pub fn weights(&self) -> &[f64] {
+        self.nnc.weights()
+    }
+
+    fn predicted_state(&self) -> [f64; 3] {
+        let z = self.hod.estimates();
+        let h = self.cfg.prediction_horizon_s;
+        let mut out = [0.0; 3];
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            let mut coef = 1.0;
+            for (s, zs) in z.iter().enumerate().skip(i) {
+                acc += coef * zs;
+                coef *= h / (s + 1 - i) as f64;
+            }
+            *o = acc;
+        }
+        out
+    }
+}
+
+impl Controller for RocController {
+    fn name(&self) -> &'static str {
+        "roc"
+    }
+
+    fn reset(&mut self, initial_position_m: f64) {
+        self.hod.reset();
+        self.hod.set_state(&[initial_position_m]);
+        self.nnc.reset();
+    }
+
+    fn reference_lead_s(&self) -> f64 {
+        self.cfg.prediction_horizon_s
+    }
+
+    fn update(&mut self, input: &ControlInput) -> ControlOutput {
+        let c = &self.cfg;
+        let y = if input.measured_position_m.is_finite() {
+            input.measured_position_m
+        } else {
+            self.hod.estimates()[0]
+        };
+        self.hod.update(y);
+        let raw = self.hod.estimates();
+        let estimate = [raw[0], raw[1], raw[2]];
+        let z = self.predicted_state();
+        let r = &input.reference;
+
+        let own = TrackingEstimate {
+            error_m: z[0] - r.position_m,
+            error_rate_m_s: z[1] - r.velocity_m_s,
+            error_accel_m_s2: z[2] - r.acceleration_m_s2,
+        };
+        let s = c.sync.coupling(&own, input.neighbours);
+        let (e1, de1, dde1) = (own.error_m, own.error_rate_m_s, own.error_accel_m_s2);
+        let alpha1 = -c.k1_per_s * e1 - s[0] + r.velocity_m_s;
+        let dalpha1 = -c.k1_per_s * de1 - s[1] + r.acceleration_m_s2;
+        let ddalpha1 = -c.k1_per_s * dde1 - s[2] + r.jerk_m_s3;
+        let e2 = z[1] - alpha1;
+        let de2 = z[2] - dalpha1;
+        let alpha2 = -e1 - c.k2_per_s * e2 + dalpha1;
+        let dalpha2 = -de1 - c.k2_per_s * de2 + ddalpha1;
+        let e3 = z[2] - alpha2;
+
+        let d_hat = if c.nnc_enabled {
+            let mut lambda = [0.0; MAX_INPUTS];
+            for (l, (sig, scale)) in lambda.iter_mut().zip(&c.nnc_inputs) {
+                let v = match sig {
+                    RbfSignal::Position => z[0],
+                    RbfSignal::Velocity => z[1],
+                    RbfSignal::Acceleration => z[2],
+                    RbfSignal::PositionError => e1,
+                    RbfSignal::VelocityError => e2,
+                    RbfSignal::ReferenceVelocity => r.velocity_m_s,
+                };
+                *l = v / scale;
+            }
+            self.nnc.activate(&lambda[..c.nnc_inputs.len()]);
+            self.nnc.output()
+        } else {
+            0.0
+        };
+
+        let phi = c.robust_boundary_m_s2;
+        let robust = c.robust_gain_m_s3 * (e3 / phi).clamp(-1.0, 1.0);
+        let partial = dalpha2 - e2 - c.k3_per_s * e3 - d_hat - robust;
+        // f_1 depends on the direction of the command through R1, R2; f_1 > 0 for both, so
+        // the direction is that of the numerator.
+        let up = c.model.terms(z[0], z[1], z[2], true);
+        let numerator_up = partial - up.f2 * z[1] - up.f3 * z[2] - up.h;
+        let terms = if numerator_up >= 0.0 {
+            up
+        } else {
+            c.model.terms(z[0], z[1], z[2], false)
+        };
+        let numerator = partial - terms.f2 * z[1] - terms.f3 * z[2] - terms.h;
+        let unsat = numerator / terms.f1;
+        let u = if unsat.is_finite() {
+            unsat.clamp(-c.command_limit_v, c.command_limit_v)
+        } else {
+            0.0
+        };
+        if c.nnc_enabled && unsat == u {
+            self.nnc.adapt(e3, c.sample_period_s);
+        }
+        ControlOutput {
+            command_v: u,
+            tracking: own,
+            state_estimate: Some(estimate),
+            disturbance_estimate_m_s3: c.nnc_enabled.then_some(d_hat),
+        }
+    }
+}

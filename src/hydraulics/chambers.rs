@@ -1,0 +1,108 @@
+//! Chamber pressure dynamics of the asymmetric cylinder (paper eq 3) and the valve (x_v = k_v·u,
+//! optional first-order lag).
+
+use super::orifice::valve_flows_m3_s;
+use super::params::CylinderParams;
+
+/// Pressures in the two chambers [Pa].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberPressures {
+    /// Cap-side pressure P1 [Pa].
+    pub cap_pa: f64,
+    /// Rod-side pressure P2 [Pa].
+    pub rod_pa: f64,
+}
+
+impl ChamberPressures {
+    /// Hydraulic force on the rod, A1·P1 − A2·P2 [N].
+    #[inline]
+    pub fn force_n(&self, p: &CylinderParams) -> f64 {
+        p.piston_area_m2 * self.cap_pa - p.annulus_area_m2 * self.rod_pa
+    }
+
+    /// Both pressures held within [P_r, P_s] (Assumption 1; stands in for cavitation and relief).
+    #[inline]
+    pub fn clamped(self, p: &CylinderParams) -> Self {
+        Self {
+            cap_pa: self
+                .cap_pa
+                .clamp(p.return_pressure_pa, p.supply_pressure_pa),
+            rod_pa: self
+                .rod_pa
+                .clamp(p.return_pressure_pa, p.supply_pressure_pa),
+        }
+    }
+
+    /// Pressures that hold a force `force_n` at rest with the same flow-matched relation as
+    /// a moving extension: P2 = n²(P_s − P1) (from Q2/Q1 = n, eq 7). Used for initial states.
+    pub fn balanced(p: &CylinderParams, force_n: f64) -> Self {
+        let n = p.area_ratio();
+        let a1 = p.piston_area_m2;
+        let a2 = p.annulus_area_m2;
+        let cap = (force_n + a2 * n * n * p.supply_pressure_pa) / (a1 + a2 * n * n);
+        Self {
+            cap_pa: cap,
+            rod_pa: n * n * (p.supply_pressure_pa - cap),
+        }
+        .clamped(p)
+    }
+}
+
+/// Rates of change of the chamber pressures, eq 3 (modelling errors Δ1 = Δ2 = 0):
+///
+/// dP1/dt = β/(V01 + A1·y)·(Q1 − A1·ẏ − C_t·(P1 − P2))
+/// dP2/dt = β/(V02 − A2·y)·(−Q2 + A2·ẏ + C_t·(P1 − P2))
+///
+/// Inputs: rod position `y_m` [m], velocity `v_m_s` [m/s], valve opening `u_v` [V] (already
+/// saturated and lagged), the pressures. Returns (dP1/dt, dP2/dt) in Pa/s.
+#[inline]
+pub fn pressure_rates_pa_s(
+    p: &CylinderParams,
+    y_m: f64,
+    v_m_s: f64,
+    u_v: f64,
+    pressures: ChamberPressures,
+) -> (f64, f64) {
+    let (q1, q2) = valve_flows_m3_s(
+        p.valve_gain_m3_per_s_v_sqrt_pa,
+        u_v,
+        pressures.cap_pa,
+        pressures.rod_pa,
+        p.supply_pressure_pa,
+        p.return_pressure_pa,
+        p.laminar_pressure_pa,
+    );
+    let leak = p.leakage_m3_per_s_pa * (pressures.cap_pa - pressures.rod_pa);
+    let dp1 = p.bulk_modulus_pa / p.cap_volume_m3(y_m) * (q1 - p.piston_area_m2 * v_m_s - leak);
+    let dp2 = p.bulk_modulus_pa / p.rod_volume_m3(y_m) * (-q2 + p.annulus_area_m2 * v_m_s + leak);
+    (dp1, dp2)
+}
+
+/// The valve: saturation |u| ≤ u_max, then x_v = k_v·u either at once (τ = 0, the paper's
+/// approximation) or through a first-order lag τ·du_v/dt = sat(u) − u_v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Valve {
+    /// Effective spool opening, expressed as the command it follows [V].
+    pub opening_v: f64,
+}
+
+impl Valve {
+    /// Saturated command [V].
+    #[inline]
+    pub fn saturate(p: &CylinderParams, command_v: f64) -> f64 {
+        if command_v.is_nan() {
+            return 0.0;
+        }
+        command_v.clamp(-p.command_limit_v, p.command_limit_v)
+    }
+
+    /// Rate of the lagged opening [V/s]; zero when the valve has no lag.
+    #[inline]
+    pub fn opening_rate_v_s(p: &CylinderParams, opening_v: f64, saturated_v: f64) -> f64 {
+        if p.valve_time_constant_s > 0.0 {
+            (saturated_v - opening_v) / p.valve_time_constant_s
+        } else {
+            0.0
+        }
+    }
+}

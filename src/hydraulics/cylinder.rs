@@ -1,0 +1,172 @@
+//! The standalone valve-controlled cylinder: rod load dynamics (eq 1) + chambers (eq 3) + valve,
+//! integrated at a fixed sub-step.
+//!
+//! Integrator: semi-implicit (symplectic) Euler. Per sub-step h: the valve opening moves first
+//! (backward Euler on its lag, stable for any h), then the pressures with the old velocity,
+//! then the velocity with the new pressures, then the position with the new velocity. On the
+//! oil-spring/mass oscillator (P ↔ ẏ) this ordering neither adds nor removes energy, so the
+//! lightly damped hydraulic mode of a 12 t load is neither damped away nor excited by the
+//! integrator; it needs one evaluation of the flows and of the friction per sub-step. The
+//! time-varying disturbance is sampled at each sub-step's midpoint.
+
+use super::chambers::{pressure_rates_pa_s, ChamberPressures, Valve};
+use super::params::CylinderParams;
+use crate::load::FrictionLoad;
+
+/// The plant's continuous state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CylinderState {
+    /// Rod position y [m] (0 = fully retracted).
+    pub position_m: f64,
+    /// Rod velocity ẏ [m/s].
+    pub velocity_m_s: f64,
+    /// Chamber pressures [Pa].
+    pub pressures: ChamberPressures,
+    /// Valve opening (lagged command) [V].
+    pub valve_opening_v: f64,
+}
+
+/// A single cylinder with its parameters and state.
+#[derive(Debug, Clone)]
+pub struct CylinderPlant {
+    /// Physical parameters.
+    pub params: CylinderParams,
+    /// Current state.
+    pub state: CylinderState,
+}
+
+impl CylinderPlant {
+    /// A plant at rest at `position_m` whose pressures hold the force `force_n` (0 for an
+    /// unloaded rod) with the flow-matched pressure split of eq 7.
+    pub fn at_rest(params: CylinderParams, position_m: f64, force_n: f64) -> Self {
+        Self {
+            params,
+            state: CylinderState {
+                position_m,
+                velocity_m_s: 0.0,
+                pressures: ChamberPressures::balanced(&params, force_n),
+                valve_opening_v: 0.0,
+            },
+        }
+    }
+
+    /// End-stop force [N]: a stiff, damped contact that only pushes (no sticking), active
+    /// outside [y_min, y_max].
+    #[inline]
+    pub fn end_stop_force_n(p: &CylinderParams, y: f64, v: f64) -> f64 {
+        if y < p.stroke_min_m {
+            let f = p.end_stop_stiffness_n_per_m * (p.stroke_min_m - y)
+                - p.end_stop_damping_n_s_per_m * v;
+            f.max(0.0)
+        } else if y > p.stroke_max_m {
+            let f = p.end_stop_stiffness_n_per_m * (y - p.stroke_max_m)
+                + p.end_stop_damping_n_s_per_m * v;
+            -f.max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Net force on the rod from eq 1: A1P1 − A2P2 − b·ẏ + F_friction + F_disturbance + F_stop [N].
+    #[inline]
+    fn net_force_n(&self, load: &FrictionLoad, disturbance_n: f64) -> f64 {
+        let p = &self.params;
+        let s = &self.state;
+        s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * s.velocity_m_s
+            + load.friction_force_n(s.velocity_m_s)
+            + disturbance_n
+            + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s)
+    }
+
+    /// Weight of the new command in one backward-Euler step of the valve lag.
+    #[inline]
+    fn lag_weight(p: &CylinderParams, dt_s: f64) -> f64 {
+        if p.valve_time_constant_s > 0.0 {
+            dt_s / (p.valve_time_constant_s + dt_s)
+        } else {
+            1.0
+        }
+    }
+
+    #[inline]
+    fn substep(
+        &mut self,
+        dt_s: f64,
+        u_sat: f64,
+        lag_weight: f64,
+        load: &FrictionLoad,
+        disturbance_n: f64,
+    ) {
+        let p = self.params;
+        let s = &mut self.state;
+        s.valve_opening_v += lag_weight * (u_sat - s.valve_opening_v);
+        let (dp1, dp2) = pressure_rates_pa_s(
+            &p,
+            s.position_m,
+            s.velocity_m_s,
+            s.valve_opening_v,
+            s.pressures,
+        );
+        s.pressures = ChamberPressures {
+            cap_pa: s.pressures.cap_pa + dt_s * dp1,
+            rod_pa: s.pressures.rod_pa + dt_s * dp2,
+        }
+        .clamped(&p);
+        let a = self.net_force_n(load, disturbance_n) / p.mass_kg;
+        let s = &mut self.state;
+        s.velocity_m_s += dt_s * a;
+        s.position_m += dt_s * s.velocity_m_s;
+    }
+
+    /// One sub-step of `dt_s` from time `t_s` with the command `command_v` held.
+    pub fn step(&mut self, t_s: f64, dt_s: f64, command_v: f64, load: &FrictionLoad) {
+        let u = Valve::saturate(&self.params, command_v);
+        let w = Self::lag_weight(&self.params, dt_s);
+        let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
+        self.substep(dt_s, u, w, load, d);
+    }
+
+    /// Integrate over `duration_s` in equal sub-steps of at most `substep_s`, the command held
+    /// (zero-order hold of the D/A output).
+    pub fn advance_by(
+        &mut self,
+        t_s: f64,
+        duration_s: f64,
+        substep_s: f64,
+        command_v: f64,
+        load: &FrictionLoad,
+    ) {
+        let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+        let h = duration_s / n as f64;
+        let u = Valve::saturate(&self.params, command_v);
+        let w = Self::lag_weight(&self.params, h);
+        let mut disturbance = load.disturbance_sampler(t_s, h);
+        for _ in 0..n {
+            let d = disturbance.next_n();
+            self.substep(h, u, w, load, d);
+        }
+    }
+
+    /// Current acceleration ÿ [m/s²].
+    pub fn acceleration_m_s2(&self, t_s: f64, load: &FrictionLoad) -> f64 {
+        self.net_force_n(load, load.disturbance_force_n(t_s)) / self.params.mass_kg
+    }
+
+    /// Current jerk y⃛ [m/s³] under the command `command_v`, from the analytic derivative of
+    /// eq 1 (end stops excluded): m·y⃛ = A1·dP1/dt − A2·dP2/dt − b·ÿ + dF_load/dt. With a
+    /// lagged valve the flows follow its current opening, otherwise the saturated command.
+    pub fn jerk_m_s3(&self, t_s: f64, command_v: f64, load: &FrictionLoad) -> f64 {
+        let p = &self.params;
+        let s = &self.state;
+        let opening = if p.valve_time_constant_s > 0.0 {
+            s.valve_opening_v
+        } else {
+            Valve::saturate(p, command_v)
+        };
+        let (dp1, dp2) = pressure_rates_pa_s(p, s.position_m, s.velocity_m_s, opening, s.pressures);
+        let a = self.acceleration_m_s2(t_s, load);
+        (p.piston_area_m2 * dp1 - p.annulus_area_m2 * dp2 - p.viscous_damping_n_s_per_m * a
+            + load.force_rate_n_s(t_s, s.velocity_m_s, a))
+            / p.mass_kg
+    }
+}

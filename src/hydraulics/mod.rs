@@ -1,0 +1,11 @@
+//! The hydraulic actuator: valve, orifice flows, chamber pressures and — for the standalone
+//! plant — the rod's load dynamics. Sits at the "actuate → integrate" end of the loop.
+
+pub mod chambers;
+pub mod cylinder;
+pub mod orifice;
+pub mod params;
+
+pub use chambers::{ChamberPressures, Valve};
+pub use cylinder::{CylinderPlant, CylinderState};
+pub use params::CylinderParams;

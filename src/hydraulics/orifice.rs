@@ -1,0 +1,61 @@
+//! Turbulent orifice flow with a laminar region near zero pressure drop (paper eq 2).
+
+/// Signed square root √|Δp|·sign(Δp), replaced by the linear law Δp/√Δp_lam for |Δp| < Δp_lam.
+///
+/// The two branches meet at |Δp| = Δp_lam, so the flow is continuous and Lipschitz (slope
+/// 1/√Δp_lam) instead of having the infinite slope of √Δp at zero drop — which would make the
+/// chamber equations infinitely stiff when a valve port is nearly balanced.
+///
+/// `dp_pa` and `laminar_pa` in Pa; returns √Pa.
+#[inline]
+pub fn regularised_sqrt(dp_pa: f64, laminar_pa: f64) -> f64 {
+    let magnitude = dp_pa.abs();
+    if magnitude >= laminar_pa {
+        magnitude.sqrt().copysign(dp_pa)
+    } else {
+        dp_pa / laminar_pa.sqrt()
+    }
+}
+
+/// Port flows (Q1 into the cap side, Q2 out of the rod side) of a critically lapped 4/3 valve
+/// driven at `u_v` volts, eq 2 generalised to a non-zero return pressure:
+///
+/// u ≥ 0: Q1 = k_t·u·√(P_s − P1),  Q2 = k_t·u·√(P2 − P_r)
+/// u < 0: Q1 = k_t·u·√(P1 − P_r),  Q2 = k_t·u·√(P_s − P2)
+///
+/// Returns (Q1, Q2) in m³/s.
+#[inline]
+pub fn valve_flows_m3_s(
+    gain_m3_per_s_v_sqrt_pa: f64,
+    u_v: f64,
+    cap_pa: f64,
+    rod_pa: f64,
+    supply_pa: f64,
+    return_pa: f64,
+    laminar_pa: f64,
+) -> (f64, f64) {
+    let (dp1, dp2) = if u_v >= 0.0 {
+        (supply_pa - cap_pa, rod_pa - return_pa)
+    } else {
+        (cap_pa - return_pa, supply_pa - rod_pa)
+    };
+    let k = gain_m3_per_s_v_sqrt_pa * u_v;
+    (
+        k * regularised_sqrt(dp1, laminar_pa),
+        k * regularised_sqrt(dp2, laminar_pa),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn continuous_at_the_laminar_boundary() {
+        let lam = 1.0e5;
+        let below = regularised_sqrt(lam * (1.0 - 1e-12), lam);
+        let above = regularised_sqrt(lam * (1.0 + 1e-12), lam);
+        assert!((below - above).abs() < 1e-6);
+        assert_eq!(regularised_sqrt(-4.0e6, lam), -2000.0);
+    }
+}

@@ -1,0 +1,141 @@
+//! External loads on a cylinder rod: floor friction and a time-varying disturbance force (the
+//! paper's F_d1, F_d2 of Section 4).
+//!
+//! Sign convention: the paper writes m·ÿ = A1P1 − A2P2 − b·ẏ + F_d but means the friction to
+//! oppose motion (d1 = −F_d/m). We apply the force that *acts on the rod*:
+//!
+//! F_load(t, ẏ) = −F_c·tanh(ẏ/v_s) + A·sin(ω·t + φ)
+//!
+//! so the paper's F_d1 = 10 000·tanh(ẏ/0.02) − 3000·sin(πt) is `F_c = 10 000, v_s = 0.02,
+//! A = 3000, ω = π, φ = 0` here (F_load = −F_d).
+
+use serde::Serialize;
+
+/// Coulomb-like friction smoothed by tanh plus a sinusoidal disturbance.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FrictionLoad {
+    /// Friction level F_c [N] (> 0 opposes motion).
+    pub friction_n: f64,
+    /// Velocity scale v_s of the tanh smoothing [m/s].
+    pub friction_velocity_m_s: f64,
+    /// Disturbance amplitude A [N].
+    pub disturbance_amplitude_n: f64,
+    /// Disturbance angular frequency ω [rad/s].
+    pub disturbance_frequency_rad_s: f64,
+    /// Disturbance phase φ [rad].
+    pub disturbance_phase_rad: f64,
+}
+
+/// tanh(x) through one exponential: sign(x)·(1 − e^{−2|x|})/(1 + e^{−2|x|}) (exact to rounding,
+/// about twice as fast as the library tanh).
+#[inline]
+pub fn fast_tanh(x: f64) -> f64 {
+    let e = (-2.0 * x.abs()).exp();
+    ((1.0 - e) / (1.0 + e)).copysign(x)
+}
+
+/// The disturbance A·sin(ωt + φ) sampled at t_0 + (i + ½)·h, i = 0, 1, …, by rotating a phasor:
+/// one sin/cos per control period instead of one per sub-step.
+#[derive(Debug, Clone, Copy)]
+pub struct DisturbanceSampler {
+    sin: f64,
+    cos: f64,
+    step_sin: f64,
+    step_cos: f64,
+    amplitude_n: f64,
+}
+
+impl DisturbanceSampler {
+    /// Next sample [N].
+    #[inline]
+    pub fn next_n(&mut self) -> f64 {
+        let value = self.amplitude_n * self.sin;
+        let s = self.sin * self.step_cos + self.cos * self.step_sin;
+        self.cos = self.cos * self.step_cos - self.sin * self.step_sin;
+        self.sin = s;
+        value
+    }
+}
+
+impl FrictionLoad {
+    /// No load at all.
+    pub fn none() -> Self {
+        Self {
+            friction_n: 0.0,
+            friction_velocity_m_s: 0.02,
+            disturbance_amplitude_n: 0.0,
+            disturbance_frequency_rad_s: 0.0,
+            disturbance_phase_rad: 0.0,
+        }
+    }
+
+    /// Friction force −F_c·tanh(ẏ/v_s) [N].
+    #[inline]
+    pub fn friction_force_n(&self, v_m_s: f64) -> f64 {
+        -self.friction_n * fast_tanh(v_m_s / self.friction_velocity_m_s)
+    }
+
+    /// Disturbance force A·sin(ωt + φ) [N].
+    #[inline]
+    pub fn disturbance_force_n(&self, t_s: f64) -> f64 {
+        self.disturbance_amplitude_n
+            * (self.disturbance_frequency_rad_s * t_s + self.disturbance_phase_rad).sin()
+    }
+
+    /// Total force on the rod [N].
+    pub fn force_n(&self, t_s: f64, v_m_s: f64) -> f64 {
+        self.friction_force_n(v_m_s) + self.disturbance_force_n(t_s)
+    }
+
+    /// dF/dt along a trajectory with acceleration `a_m_s2` [N/s].
+    pub fn force_rate_n_s(&self, t_s: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
+        let th = fast_tanh(v_m_s / self.friction_velocity_m_s);
+        let friction_rate =
+            -self.friction_n * (1.0 - th * th) * a_m_s2 / self.friction_velocity_m_s;
+        let w = self.disturbance_frequency_rad_s;
+        friction_rate
+            + self.disturbance_amplitude_n * w * (w * t_s + self.disturbance_phase_rad).cos()
+    }
+
+    /// Disturbance samples at the midpoints of sub-steps of `h_s` starting at `t0_s`.
+    pub fn disturbance_sampler(&self, t0_s: f64, h_s: f64) -> DisturbanceSampler {
+        let w = self.disturbance_frequency_rad_s;
+        let (sin, cos) = (w * (t0_s + 0.5 * h_s) + self.disturbance_phase_rad).sin_cos();
+        let (step_sin, step_cos) = (w * h_s).sin_cos();
+        DisturbanceSampler {
+            sin,
+            cos,
+            step_sin,
+            step_cos,
+            amplitude_n: self.disturbance_amplitude_n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_tanh_matches_the_library() {
+        for i in -400..=400 {
+            let x = i as f64 * 0.05;
+            assert!((fast_tanh(x) - x.tanh()).abs() < 2e-16 * 4.0, "x = {x}");
+        }
+    }
+
+    #[test]
+    fn sampler_matches_direct_evaluation() {
+        let l = FrictionLoad {
+            disturbance_amplitude_n: 3000.0,
+            disturbance_frequency_rad_s: std::f64::consts::PI,
+            disturbance_phase_rad: 0.3,
+            ..FrictionLoad::none()
+        };
+        let mut s = l.disturbance_sampler(1.234, 1e-4);
+        for i in 0..10_000 {
+            let t = 1.234 + (i as f64 + 0.5) * 1e-4;
+            assert!((s.next_n() - l.disturbance_force_n(t)).abs() < 1e-6);
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! The recorded time series of a run (the "record" phase) and its CSV form.
+
+use std::io::Write;
+use std::path::Path;
+
+/// One cylinder's channels, one value per control sample. `NaN` marks "not estimated".
+#[derive(Debug, Clone, Default)]
+pub struct CylinderTrace {
+    /// Measured position [m].
+    pub measured_m: Vec<f64>,
+    /// True position [m].
+    pub position_m: Vec<f64>,
+    /// True velocity [m/s].
+    pub velocity_m_s: Vec<f64>,
+    /// Estimated velocity [m/s].
+    pub velocity_est_m_s: Vec<f64>,
+    /// True acceleration [m/s²].
+    pub accel_m_s2: Vec<f64>,
+    /// Estimated acceleration [m/s²].
+    pub accel_est_m_s2: Vec<f64>,
+    /// Applied valve command [V].
+    pub command_v: Vec<f64>,
+    /// Cap-side pressure P1 [Pa].
+    pub cap_pressure_pa: Vec<f64>,
+    /// Rod-side pressure P2 [Pa].
+    pub rod_pressure_pa: Vec<f64>,
+    /// True lumped disturbance D [m/s³].
+    pub disturbance_m_s3: Vec<f64>,
+    /// Estimated lumped disturbance D̂ [m/s³].
+    pub disturbance_est_m_s3: Vec<f64>,
+}
+
+impl CylinderTrace {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            measured_m: v(),
+            position_m: v(),
+            velocity_m_s: v(),
+            velocity_est_m_s: v(),
+            accel_m_s2: v(),
+            accel_est_m_s2: v(),
+            command_v: v(),
+            cap_pressure_pa: v(),
+            rod_pressure_pa: v(),
+            disturbance_m_s3: v(),
+            disturbance_est_m_s3: v(),
+        }
+    }
+
+    fn columns(&self) -> [(&'static str, &Vec<f64>); 11] {
+        [
+            ("measured_m", &self.measured_m),
+            ("position_m", &self.position_m),
+            ("velocity_m_s", &self.velocity_m_s),
+            ("velocity_est_m_s", &self.velocity_est_m_s),
+            ("accel_m_s2", &self.accel_m_s2),
+            ("accel_est_m_s2", &self.accel_est_m_s2),
+            ("command_v", &self.command_v),
+            ("cap_pressure_pa", &self.cap_pressure_pa),
+            ("rod_pressure_pa", &self.rod_pressure_pa),
+            ("disturbance_m_s3", &self.disturbance_m_s3),
+            ("disturbance_est_m_s3", &self.disturbance_est_m_s3),
+        ]
+    }
+}
+
+/// All channels of a run.
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    /// Sample times [s].
+    pub time_s: Vec<f64>,
+    /// Reference y_d [m].
+    pub reference_m: Vec<f64>,
+    /// One trace per cylinder.
+    pub cylinders: Vec<CylinderTrace>,
+    /// Command saturation limit [V], for the metrics.
+    pub command_limit_v: f64,
+}
+
+impl Recording {
+    /// Empty recording for `cylinders` cylinders and about `samples` samples.
+    pub fn with_capacity(cylinders: usize, samples: usize, command_limit_v: f64) -> Self {
+        Self {
+            time_s: Vec::with_capacity(samples),
+            reference_m: Vec::with_capacity(samples),
+            cylinders: (0..cylinders)
+                .map(|_| CylinderTrace::with_capacity(samples))
+                .collect(),
+            command_limit_v,
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    /// Write `timeseries.csv`: `time_s, reference_m`, then for cylinder i (from 1) the columns
+    /// `c{i}_measured_m, c{i}_position_m, c{i}_velocity_m_s, c{i}_velocity_est_m_s,
+    /// c{i}_accel_m_s2, c{i}_accel_est_m_s2, c{i}_command_v, c{i}_cap_pressure_pa,
+    /// c{i}_rod_pressure_pa, c{i}_disturbance_m_s3, c{i}_disturbance_est_m_s3`; an estimate the
+    /// controller does not make is an empty field.
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        write!(w, "time_s,reference_m")?;
+        for (i, c) in self.cylinders.iter().enumerate() {
+            for (name, _) in c.columns() {
+                write!(w, ",c{}_{name}", i + 1)?;
+            }
+        }
+        writeln!(w)?;
+        let cols: Vec<_> = self.cylinders.iter().map(|c| c.columns()).collect();
+        for k in 0..self.len() {
+            write!(w, "{:.6},{:.9}", self.time_s[k], self.reference_m[k])?;
+            for c in &cols {
+                for (_, v) in c {
+                    let x = v[k];
+                    if x.is_nan() {
+                        write!(w, ",")?;
+                    } else {
+                        write!(w, ",{x:.9e}")?;
+                    }
+                }
+            }
+            writeln!(w)?;
+        }
+        w.flush()
+    }
+
+    pub(crate) fn trace_mut(&mut self, i: usize) -> &mut CylinderTrace {
+        &mut self.cylinders[i]
+    }
+}
