@@ -5,10 +5,13 @@
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
 //! [`metrics`], and [`paper`] (the reproduction of the seed paper's results).
 
+pub mod app;
 pub mod control;
 pub mod hydraulics;
 pub mod load;
 pub mod metrics;
+pub mod output;
+pub mod paper;
 pub mod reference;
 pub mod scenario;
 pub mod sim;

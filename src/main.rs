@@ -1,5 +1,8 @@
-use anyhow::Result;
-use clap::{Parser, Subcommand};
+//! The `facetwin` binary: parses the command line and calls [`facetwin::app`].
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use facetwin::scenario::ControllerKind;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -13,18 +16,39 @@ struct Cli {
     command: Option<Command>,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum ControllerArg {
+    Pi,
+    Roc,
+}
+
+impl From<ControllerArg> for ControllerKind {
+    fn from(c: ControllerArg) -> Self {
+        match c {
+            ControllerArg::Pi => ControllerKind::Pi,
+            ControllerArg::Roc => ControllerKind::Roc,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run one scenario on the standalone plant: writes timeseries.csv and metrics.json.
+    /// Run one scenario on the standalone cylinder plant; writes timeseries.csv and metrics.json.
     Run {
-        /// Scenario file (TOML).
+        /// Scenario file (TOML), e.g. assets/scenarios/paper-sim.toml.
         scenario: PathBuf,
         /// Output folder.
         #[arg(long, default_value = "out/run")]
         out: PathBuf,
-        /// Override the scenario's controller ("pi" or "roc").
-        #[arg(long)]
-        controller: Option<String>,
+        /// Use this controller instead of the scenario's.
+        #[arg(long, value_enum)]
+        controller: Option<ControllerArg>,
+    },
+    /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
+    Paper {
+        /// Output folder.
+        #[arg(long, default_value = "out/paper")]
+        out: PathBuf,
     },
 }
 
@@ -36,24 +60,24 @@ fn main() -> Result<()> {
             out,
             controller,
         }) => {
-            let mut s = facetwin::scenario::Scenario::load(&scenario)?;
-            if let Some(c) = controller {
-                s.controller_kind = if c == "pi" {
-                    facetwin::scenario::ControllerKind::Pi
-                } else {
-                    facetwin::scenario::ControllerKind::Roc
-                };
-            }
-            let t = std::time::Instant::now();
-            let rec = facetwin::sim::simulate(&s);
-            let el = t.elapsed();
-            let m = facetwin::metrics::compute(&rec, &s.name, s.controller_kind.as_str());
-            std::fs::create_dir_all(&out)?;
-            rec.write_csv(&out.join("timeseries.csv"))?;
+            let m = facetwin::app::run_scenario(&scenario, &out, controller.map(Into::into))
+                .with_context(|| format!("running {}", scenario.display()))?;
             println!("{}", serde_json::to_string_pretty(&m)?);
-            eprintln!("sim {:?}", el);
+            eprintln!(
+                "wrote {}/timeseries.csv and {}/metrics.json",
+                out.display(),
+                out.display()
+            );
         }
-        None => {}
+        Some(Command::Paper { out }) => paper(out)?,
+        None => paper(PathBuf::from("out/paper"))?,
     }
+    Ok(())
+}
+
+fn paper(out: PathBuf) -> Result<()> {
+    let (_, summary) = facetwin::app::run_paper(&out).context("paper reproduction")?;
+    println!("{summary}");
+    eprintln!("wrote {}", out.display());
     Ok(())
 }
