@@ -5,6 +5,9 @@
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
 //! [`metrics`], and [`paper`] (the reproduction of the seed paper's results).
 
+// Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
+#![allow(clippy::needless_range_loop)]
+
 pub mod app;
 pub mod control;
 pub mod hydraulics;

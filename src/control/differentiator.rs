@@ -163,7 +163,7 @@ mod tests {
 
     #[test]
     fn signed_power_matches_powf() {
-        for &x in &[-3.7, -0.01, 0.0, 0.2, 5.0] {
+        for &x in &[-3.7f64, -0.01, 0.0, 0.2, 5.0] {
             for &(n, d) in &[(1usize, 2usize), (2, 3), (3, 4), (4, 5)] {
                 let want = x.abs().powf(n as f64 / d as f64) * f64::signum(x);
                 let want = if x == 0.0 { 0.0 } else { want };
