@@ -1,1 +1,2 @@
 //! facetwin: a digital twin of a longwall face's hydraulic support group.
+pub mod twin;
