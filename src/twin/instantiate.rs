@@ -46,6 +46,11 @@ pub fn self_excluding_groups(member: Group) -> InteractionGroups {
 /// `group` is applied to every collider of the instance; use
 /// [`self_excluding_groups`] so links of one support do not collide with each
 /// other. Contacts between jointed bodies are disabled as well.
+///
+/// A shield support's closed loops need far more solver iterations than
+/// rapier's default 4 to hold still (64 at dt = 1/60 s keeps the canopy within
+/// 1.5 mm; see urdf/README.md); this function leaves the world's parameters to
+/// the caller.
 pub fn instantiate(
     model: &UrdfModel,
     world_from_root: Pose,
