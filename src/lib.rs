@@ -3,7 +3,8 @@
 //! Subsystems: [`hydraulics`] (valve-controlled cylinder plant), [`load`] (friction and
 //! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
-//! [`metrics`], and [`paper`] (the reproduction of the seed paper's results).
+//! [`metrics`], [`paper`] (the reproduction of the seed paper's results) and [`twin`]
+//! (URDF supports and conveyor pans in rapier3d).
 
 // Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -18,3 +19,4 @@ pub mod paper;
 pub mod reference;
 pub mod scenario;
 pub mod sim;
+pub mod twin;
