@@ -55,6 +55,11 @@ impl ChamberPressures {
 ///
 /// Inputs: rod position `y_m` [m], velocity `v_m_s` [m/s], valve opening `u_v` [V] (already
 /// saturated and lagged), the pressures. Returns (dP1/dt, dP2/dt) in Pa/s.
+///
+/// Blocked-rod equilibrium (ẏ = 0, u > 0): only the leakage flows, so
+/// k_t·u·r(P_s − P1) = C_t·(P1 − P2) = k_t·u·r(P2 − P_r) with r the regularised square root;
+/// hence P1 = P_s − x and P2 = P_r + x, where x solves k_t·u·r(x) = C_t·(P_s − P_r − 2x)
+/// (x → 0 as C_t → 0: the cap side reaches supply pressure, the rod side tank pressure).
 #[inline]
 pub fn pressure_rates_pa_s(
     p: &CylinderParams,
