@@ -3,9 +3,11 @@
 
 pub mod chambers;
 pub mod cylinder;
+pub mod force_element;
 pub mod orifice;
 pub mod params;
 
 pub use chambers::{ChamberPressures, Valve};
 pub use cylinder::{CylinderPlant, CylinderState};
+pub use force_element::CylinderForceElement;
 pub use params::CylinderParams;
