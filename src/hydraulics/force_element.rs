@@ -61,7 +61,8 @@ impl CylinderForceElement {
         for i in 0..n {
             self.valve_opening_v += w * (u - self.valve_opening_v);
             let y = y_m + v_m_s * (i as f64 + 0.5) * h;
-            let (dp1, dp2) = pressure_rates_pa_s(&p, y, v_m_s, self.valve_opening_v, self.pressures);
+            let (dp1, dp2) =
+                pressure_rates_pa_s(&p, y, v_m_s, self.valve_opening_v, self.pressures);
             self.pressures = ChamberPressures {
                 cap_pa: self.pressures.cap_pa + h * dp1,
                 rod_pa: self.pressures.rod_pa + h * dp2,
@@ -96,9 +97,13 @@ mod tests {
         let f0 = e.force_n();
         let f1 = e.advance(y, v, 0.0, 1e-2, 1e-5);
         let k = p.bulk_modulus_pa
-            * (p.piston_area_m2.powi(2) / p.cap_volume_m3(y) + p.annulus_area_m2.powi(2) / p.rod_volume_m3(y));
+            * (p.piston_area_m2.powi(2) / p.cap_volume_m3(y)
+                + p.annulus_area_m2.powi(2) / p.rod_volume_m3(y));
         // mean over the interval: half the displacement
         let want = f0 - k * v * 0.5e-2;
-        assert!(((f1 - want) / (want - f0)).abs() < 0.02, "got {f1}, want {want}");
+        assert!(
+            ((f1 - want) / (want - f0)).abs() < 0.02,
+            "got {f1}, want {want}"
+        );
     }
 }

@@ -74,11 +74,15 @@ pub fn instantiate(
         let handle = bodies.insert(body);
         let mut handles = Vec::with_capacity(link.collision.len());
         for c in &link.collision {
-            let shape = collider_shape(&c.geometry).ok_or_else(|| {
+            let (shape, link_from_shape) = collider_shape(&c.geometry).ok_or_else(|| {
                 TwinError::invalid(&model.urdf_path, &element, "unsupported collision geometry")
             })?;
             let collider = shape
-                .position(Frame::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0).to_pose())
+                .position(
+                    Frame::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0)
+                        .then(&link_from_shape)
+                        .to_pose(),
+                )
                 .density(0.0)
                 .collision_groups(group)
                 .solver_groups(group)
@@ -217,20 +221,34 @@ fn mass_properties(inertial: &urdf_rs::Inertial) -> MassProperties {
     )
 }
 
-fn collider_shape(geometry: &Geometry) -> Option<ColliderBuilder> {
+/// The collider for a URDF geometry and the rotation from the URDF shape frame to rapier's
+/// (URDF cylinders run along their z axis, rapier's along y: a quarter turn about x maps one onto
+/// the other).
+fn collider_shape(geometry: &Geometry) -> Option<(ColliderBuilder, Frame)> {
+    let quarter_turn_x = Frame {
+        rotation: DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2),
+        translation_m: DVec3::ZERO,
+    };
+    let along_z = |b: ColliderBuilder| (b, quarter_turn_x);
+    let as_is = |b: ColliderBuilder| (b, Frame::IDENTITY);
     Some(match geometry {
         Geometry::Box { size } => {
             let [x, y, z] = size.0;
-            ColliderBuilder::cuboid((x / 2.0) as Real, (y / 2.0) as Real, (z / 2.0) as Real)
+            as_is(ColliderBuilder::cuboid(
+                (x / 2.0) as Real,
+                (y / 2.0) as Real,
+                (z / 2.0) as Real,
+            ))
         }
-        // URDF cylinders and capsules run along z; rapier's along y.
-        Geometry::Cylinder { radius, length } => {
-            ColliderBuilder::cylinder((length / 2.0) as Real, *radius as Real)
-        }
-        Geometry::Capsule { radius, length } => {
-            ColliderBuilder::capsule_z((length / 2.0) as Real, *radius as Real)
-        }
-        Geometry::Sphere { radius } => ColliderBuilder::ball(*radius as Real),
+        Geometry::Cylinder { radius, length } => along_z(ColliderBuilder::cylinder(
+            (length / 2.0) as Real,
+            *radius as Real,
+        )),
+        Geometry::Capsule { radius, length } => as_is(ColliderBuilder::capsule_z(
+            (length / 2.0) as Real,
+            *radius as Real,
+        )),
+        Geometry::Sphere { radius } => as_is(ColliderBuilder::ball(*radius as Real)),
         Geometry::Mesh { .. } => return None,
     })
 }
