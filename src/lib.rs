@@ -11,6 +11,7 @@
 
 pub mod app;
 pub mod control;
+pub mod face;
 pub mod hydraulics;
 pub mod load;
 pub mod metrics;

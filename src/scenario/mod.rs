@@ -135,40 +135,41 @@ pub struct Scenario {
     pub source: PathBuf,
 }
 
-struct Checker<'a> {
-    path: &'a Path,
+/// Range checks that name the file and key of a failing value.
+pub(crate) struct Checker<'a> {
+    pub(crate) path: &'a Path,
 }
 
 impl Checker<'_> {
-    fn fail(&self, key: &str, message: impl Into<String>) -> ScenarioError {
+    pub(crate) fn fail(&self, key: &str, message: impl Into<String>) -> ScenarioError {
         ScenarioError::Invalid {
             path: self.path.to_path_buf(),
             key: key.to_string(),
             message: message.into(),
         }
     }
-    fn positive(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    pub(crate) fn positive(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
             Err(self.fail(key, format!("must be a finite number > 0 (got {v})")))
         }
     }
-    fn non_negative(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    pub(crate) fn non_negative(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
             Err(self.fail(key, format!("must be a finite number ≥ 0 (got {v})")))
         }
     }
-    fn finite(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+    pub(crate) fn finite(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() {
             Ok(v)
         } else {
             Err(self.fail(key, format!("must be finite (got {v})")))
         }
     }
-    fn within(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+    pub(crate) fn within(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v > lo && v <= hi {
             Ok(v)
         } else {
@@ -196,7 +197,8 @@ impl Scenario {
         Self::validate(raw, path)
     }
 
-    fn validate(raw: ScenarioFile, path: &Path) -> Result<Self, ScenarioError> {
+    /// Validate an already parsed file (also used for the rams of a face scenario).
+    pub(crate) fn validate(raw: ScenarioFile, path: &Path) -> Result<Self, ScenarioError> {
         let c = Checker { path };
         let duration_s = c.positive("duration_s", raw.duration_s)?;
         let control_period_s = c.within("control_period_s", raw.control_period_s, 0.0, 0.1)?;
@@ -216,7 +218,7 @@ impl Scenario {
                 format!("must be 1 to 300 (got {})", raw.cylinders),
             ));
         }
-        let plant = plant_params(&c, &raw.plant)?;
+        let plant = plant_params(&c, &raw.plant, "plant")?;
         let sensor = SensorConfig {
             noise: match raw.sensor.noise.as_str() {
                 "none" => NoiseKind::None,
@@ -413,13 +415,18 @@ fn signal(name: &str) -> Option<RbfSignal> {
     })
 }
 
-fn plant_params(c: &Checker, s: &PlantSection) -> Result<CylinderParams, ScenarioError> {
+/// A preset plus overrides; `table` names the TOML table in messages.
+pub(crate) fn plant_params(
+    c: &Checker,
+    s: &PlantSection,
+    table: &str,
+) -> Result<CylinderParams, ScenarioError> {
     let mut p = match s.preset.as_deref() {
         None | Some("simulation") => CylinderParams::simulation(),
         Some("rig") => CylinderParams::rig(),
         Some(other) => {
             return Err(c.fail(
-                "plant.preset",
+                &format!("{table}.preset"),
                 format!("must be \"simulation\" or \"rig\" (got \"{other}\")"),
             ))
         }
@@ -427,7 +434,7 @@ fn plant_params(c: &Checker, s: &PlantSection) -> Result<CylinderParams, Scenari
     macro_rules! set {
         ($field:ident, $check:ident) => {
             if let Some(v) = s.$field {
-                p.$field = c.$check(concat!("plant.", stringify!($field)), v)?;
+                p.$field = c.$check(&format!("{table}.{}", stringify!($field)), v)?;
             }
         };
     }
@@ -462,11 +469,11 @@ fn plant_params(c: &Checker, s: &PlantSection) -> Result<CylinderParams, Scenari
         ));
     }
     if p.stroke_max_m <= p.stroke_min_m {
-        return Err(c.fail("plant.stroke_max_m", "must exceed plant.stroke_min_m"));
+        return Err(c.fail(&format!("{table}.stroke_max_m"), "must exceed stroke_min_m"));
     }
     if p.rod_volume_m3(p.stroke_max_m) <= 0.0 || p.cap_volume_m3(p.stroke_min_m) <= 0.0 {
         return Err(c.fail(
-            "plant.dead_volume_rod_m3",
+            &format!("{table}.dead_volume_rod_m3"),
             "leaves a chamber with no volume within the stroke",
         ));
     }

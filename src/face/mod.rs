@@ -1,0 +1,12 @@
+//! The face twin: N URDF shield supports and N line pans in rapier3d, every hydraulic cylinder a
+//! force element driven by the core's plant and controllers, the advance cycle and its
+//! sequencer, and face-straightness metrics.
+
+pub mod config;
+pub mod cycle;
+pub mod run;
+pub mod straightness;
+pub mod world;
+
+pub use config::FaceScenario;
+pub use run::{FaceMetrics, FaceSim};

@@ -1,0 +1,777 @@
+//! The face run loop. Each physics step:
+//! **sequence** (phase transitions from the measured strokes and pressures; which supports
+//! are simulated) → **measure** (ram strokes through the seeded sensor) → **control** (PI or
+//! ROC on each moving ram; open-loop leg valves) → **actuate** (every cylinder's chambers over
+//! the step at the hydraulic sub-step; equal and opposite forces along its joint) →
+//! **integrate** (one rapier step) → **record** (every `log_every_steps`, to the observer).
+//!
+//! Supports far from any activity are frozen in place (see [`FaceWorld::set_frozen`]): those
+//! in the active group, the next group and their neighbours are fully simulated; a support
+//! whose pan is being pushed has its rod, push bar and pan simulated with its set frame fixed.
+
+use super::config::FaceScenario;
+use super::cycle::{ram_move, snake_reference, Phase, Sequencer, SupportCycle};
+use super::straightness::{lsq_offsets_m, straightness, Straightness};
+use super::world::{build, FaceWorld, StrokeState, PITCH_M};
+use crate::control::{ControlInput, Controller, TrackingEstimate};
+use crate::hydraulics::CylinderForceElement;
+use crate::reference::ReferenceSample;
+use crate::sim::noise::PositionSensor;
+use crate::twin::TwinError;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+use rapier3d::prelude::*;
+use serde::Serialize;
+
+/// Leg stroke offset: the leg cylinder's y = q_leg + this (q_leg ∈ [−0.7, 0.3] m).
+const LEG_STROKE_OFFSET_M: f64 = 0.7;
+/// Time a ram is held after its reference ends before the next phase [s].
+const MOVE_SETTLE_S: f64 = 0.5;
+/// A lowering or setting that takes longer than this is abandoned with an event [s].
+const LEG_TIMEOUT_S: f64 = 5.0;
+
+/// How much of a support the solver simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Frozen,
+    PushOnly,
+    Full,
+}
+
+/// Tracking of one ram move.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct MoveMetrics {
+    /// Support index.
+    pub support: usize,
+    /// Max |e| [mm].
+    pub max_abs_error_mm: f64,
+    /// Mean |e| [mm].
+    pub mean_abs_error_mm: f64,
+    /// RMS e [mm].
+    pub rms_error_mm: f64,
+    /// Base travel during the pull [mm].
+    pub base_travel_mm: f64,
+}
+
+/// Metrics of one cycle (one pass of the shearer).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleMetrics {
+    /// Cycle number from 1.
+    pub cycle: usize,
+    /// When it ended [s].
+    pub end_s: f64,
+    /// Pull tracking of every support that advanced.
+    pub pulls: Vec<MoveMetrics>,
+    /// Max |e_i − e_j| between adjacent supports of a group during their pull [mm].
+    pub sync_max_abs_mm: f64,
+    /// Mean |e_i − e_j| [mm].
+    pub sync_mean_abs_mm: f64,
+    /// Conveyor line (pan centres).
+    pub conveyor: Straightness,
+    /// Support line (base centres).
+    pub supports: Straightness,
+    /// Each base's offset from the least-squares support line [mm].
+    pub support_offsets_mm: Vec<f64>,
+    /// Each pan's offset from the least-squares conveyor line [mm].
+    pub pan_offsets_mm: Vec<f64>,
+}
+
+/// Everything `metrics.json` holds for a face run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaceMetrics {
+    /// Scenario name.
+    pub scenario: String,
+    /// "pi" or "roc".
+    pub controller: String,
+    /// Supports.
+    pub supports: usize,
+    /// Every position finite and every cycle finished.
+    pub stable: bool,
+    /// Simulated time [s].
+    pub sim_seconds: f64,
+    /// Physics steps.
+    pub steps: u64,
+    /// Per cycle.
+    pub cycles: Vec<CycleMetrics>,
+    /// Mean base travel of the supports that advanced [mm].
+    pub mean_base_travel_mm: f64,
+    /// Events (phase timeouts, etc.).
+    pub events: Vec<String>,
+}
+
+/// One support as the observer sees it.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SupportSample {
+    /// Phase.
+    pub phase: Phase,
+    /// Ram stroke [m].
+    pub ram_stroke_m: f64,
+    /// Ram cap-side pressure [Pa].
+    pub ram_cap_pa: f64,
+    /// Ram rod-side pressure [Pa].
+    pub ram_rod_pa: f64,
+    /// Ram valve command [V].
+    pub ram_command_v: f64,
+    /// Ram tracking error [m] (0 when idle).
+    pub ram_error_m: f64,
+    /// Mean leg cap pressure [Pa].
+    pub leg_cap_pa: f64,
+    /// Base centre x (towards the coal) [m].
+    pub base_x_m: f64,
+    /// Pan centre x [m].
+    pub pan_x_m: f64,
+}
+
+/// The running face.
+pub struct FaceSim {
+    /// Scenario.
+    pub cfg: FaceScenario,
+    /// Rapier world and handles.
+    pub face: FaceWorld,
+    /// Per-support cycle state.
+    pub cycles: Vec<SupportCycle>,
+    /// Sequencer.
+    pub sequencer: Sequencer,
+    rams: Vec<CylinderForceElement>,
+    legs: Vec<[CylinderForceElement; 2]>,
+    controllers: Vec<Box<dyn Controller>>,
+    sensors: Vec<PositionSensor>,
+    ram_command_v: Vec<f64>,
+    ram_error_m: Vec<f64>,
+    tracking: Vec<TrackingEstimate>,
+    modes: Vec<Mode>,
+    /// Base friction coefficient of each support.
+    pub friction: Vec<f64>,
+    step: u64,
+    pull_stats: Vec<PullAccumulator>,
+    cycle_metrics: Vec<CycleMetrics>,
+    sync: (f64, f64, u64),
+    events: Vec<String>,
+    base_x_at_start_m: Vec<f64>,
+    done: bool,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct PullAccumulator {
+    max: f64,
+    sum_abs: f64,
+    sum_sq: f64,
+    n: u64,
+    base_x0: f64,
+    travel: f64,
+    finished: bool,
+}
+
+/// Draw the floor friction under each base.
+pub fn draw_friction(cfg: &FaceScenario) -> Vec<f64> {
+    let mut rng = StdRng::seed_from_u64(cfg.seed ^ 0xF1C7_10A5);
+    let normal = Normal::new(0.0, cfg.friction_spread.max(1e-12)).ok();
+    (0..cfg.supports)
+        .map(|_| match cfg.friction_distribution {
+            super::config::FrictionDistribution::Uniform => {
+                if cfg.friction_spread > 0.0 {
+                    cfg.friction_mean + rng.random_range(-cfg.friction_spread..=cfg.friction_spread)
+                } else {
+                    cfg.friction_mean
+                }
+            }
+            super::config::FrictionDistribution::Normal => {
+                (cfg.friction_mean + normal.map_or(0.0, |n| n.sample(&mut rng))).clamp(0.05, 1.5)
+            }
+        })
+        .collect()
+}
+
+impl FaceSim {
+    /// Build the face of `cfg`.
+    pub fn new(cfg: FaceScenario) -> Result<Self, TwinError> {
+        let friction = draw_friction(&cfg);
+        let mut face = build(&cfg, &friction)?;
+        let n = cfg.supports;
+        let leg_weight_n = 4_000.0 * 9.81 / 2.0;
+        let legs = (0..n)
+            .map(|_| {
+                [
+                    CylinderForceElement::new(cfg.legs.params, leg_weight_n),
+                    CylinderForceElement::new(cfg.legs.params, leg_weight_n),
+                ]
+            })
+            .collect();
+        let rams = (0..n)
+            .map(|_| CylinderForceElement::new(cfg.rams.plant, 0.0))
+            .collect();
+        let controllers = cfg.rams.build_controllers();
+        let sensors = (0..n)
+            .map(|i| PositionSensor::new(cfg.rams.sensor, cfg.seed, i))
+            .collect();
+        for i in 0..n {
+            face.set_frozen(i, true);
+        }
+        let base_x_at_start_m = face
+            .supports
+            .iter()
+            .map(|s| f64::from(face.world.bodies[s.base].translation().x))
+            .collect();
+        let first_y = face.supports[cfg.advance.first_support].y_m;
+        let sequencer = Sequencer::new(&cfg.advance, cfg.settle_s, first_y - 0.5 * PITCH_M);
+        Ok(Self {
+            cycles: vec![SupportCycle::new(); n],
+            sequencer,
+            rams,
+            legs,
+            controllers,
+            sensors,
+            ram_command_v: vec![0.0; n],
+            ram_error_m: vec![0.0; n],
+            tracking: vec![TrackingEstimate::default(); n],
+            modes: vec![Mode::Frozen; n],
+            friction,
+            step: 0,
+            pull_stats: vec![PullAccumulator::default(); n],
+            cycle_metrics: Vec::new(),
+            sync: (0.0, 0.0, 0),
+            events: Vec::new(),
+            base_x_at_start_m,
+            done: false,
+            face,
+            cfg,
+        })
+    }
+
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * self.cfg.physics_dt_s
+    }
+
+    /// Physics steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// True once every cycle has finished or the time limit is reached.
+    pub fn finished(&self) -> bool {
+        self.done || self.time_s() >= self.cfg.max_duration_s
+    }
+
+    /// Cycle metrics so far.
+    pub fn cycle_metrics(&self) -> &[CycleMetrics] {
+        &self.cycle_metrics
+    }
+
+    /// Events so far.
+    pub fn events(&self) -> &[String] {
+        &self.events
+    }
+
+    /// Number of supports fully simulated right now.
+    pub fn simulated_supports(&self) -> usize {
+        self.modes.iter().filter(|m| **m != Mode::Frozen).count()
+    }
+
+    /// The observer's view of support `i`.
+    pub fn sample(&self, i: usize) -> SupportSample {
+        let s = &self.face.supports[i];
+        let b = &self.face.world.bodies;
+        let ram = s.ram.state(b);
+        SupportSample {
+            phase: self.cycles[i].phase,
+            ram_stroke_m: ram.q_m,
+            ram_cap_pa: self.rams[i].pressures.cap_pa,
+            ram_rod_pa: self.rams[i].pressures.rod_pa,
+            ram_command_v: self.ram_command_v[i],
+            ram_error_m: self.ram_error_m[i],
+            leg_cap_pa: 0.5 * (self.legs[i][0].pressures.cap_pa + self.legs[i][1].pressures.cap_pa),
+            base_x_m: f64::from(b[s.base].translation().x),
+            pan_x_m: f64::from(b[s.pan].translation().x),
+        }
+    }
+
+    /// (y, x) of every base and every pan centre.
+    pub fn lines(&self) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+        let b = &self.face.world.bodies;
+        let bases = self
+            .face
+            .supports
+            .iter()
+            .map(|s| (s.y_m, f64::from(b[s.base].translation().x)))
+            .collect();
+        let pans = self
+            .face
+            .supports
+            .iter()
+            .map(|s| (s.y_m, f64::from(b[s.pan].translation().x)))
+            .collect();
+        (bases, pans)
+    }
+
+    fn desired_modes(&self) -> Vec<Mode> {
+        let n = self.cfg.supports;
+        let mut m = vec![Mode::Frozen; n];
+        let seq = &self.sequencer;
+        let mut window: Vec<usize> = Vec::new();
+        for g in [seq.active_group, Some(seq.next_group)]
+            .into_iter()
+            .flatten()
+        {
+            if let Some(group) = seq.groups.get(g) {
+                window.extend(group.iter().copied());
+            }
+        }
+        for (i, c) in self.cycles.iter().enumerate() {
+            if matches!(c.phase, Phase::Lowering | Phase::Pulling)
+                || (c.phase == Phase::Setting && self.modes[i] != Mode::Frozen)
+            {
+                window.push(i);
+            }
+        }
+        for &i in &window {
+            for j in i.saturating_sub(1)..=(i + 1).min(n - 1) {
+                m[j] = Mode::Full;
+            }
+        }
+        for (i, c) in self.cycles.iter().enumerate() {
+            if c.phase == Phase::Pushing && m[i] == Mode::Frozen {
+                m[i] = Mode::PushOnly;
+            }
+        }
+        m
+    }
+
+    fn apply_modes(&mut self, want: &[Mode]) {
+        for (i, w) in want.iter().enumerate() {
+            if self.modes[i] == *w {
+                continue;
+            }
+            match w {
+                Mode::Frozen => self.face.set_frozen(i, true),
+                Mode::Full => self.face.set_frozen(i, false),
+                Mode::PushOnly => {
+                    self.face.set_frozen(i, true);
+                    let s = &self.face.supports[i];
+                    let moving: Vec<RigidBodyHandle> = s
+                        .all
+                        .iter()
+                        .zip(&s.names)
+                        .filter(|(_, n)| {
+                            n.starts_with("pan/") || *n == "ram_rod" || *n == "push_bar"
+                        })
+                        .map(|(h, _)| *h)
+                        .collect();
+                    for h in moving {
+                        let b = &mut self.face.world.bodies[h];
+                        b.set_body_type(RigidBodyType::Dynamic, true);
+                        b.set_linvel(Vector::ZERO, true);
+                        b.set_angvel(Vector::ZERO, true);
+                    }
+                }
+            }
+            // A support that comes back into the solver sets itself first.
+            if self.modes[i] == Mode::Frozen
+                && *w == Mode::Full
+                && self.cycles[i].phase == Phase::Setting
+            {
+                self.cycles[i].since_s = self.time_s();
+            }
+            self.modes[i] = *w;
+        }
+    }
+
+    fn leg_states(&self, i: usize) -> [StrokeState; 2] {
+        let b = &self.face.world.bodies;
+        let s = &self.face.supports[i];
+        [s.legs[0].state(b), s.legs[1].state(b)]
+    }
+
+    fn start_pull(&mut self, i: usize, stroke_m: f64, duration_s: f64, t_s: f64) {
+        let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+        self.cycles[i].reference = Some(ram_move(&self.cfg.advance, q, stroke_m, duration_s, t_s));
+        self.controllers[i].reset(q);
+        self.tracking[i] = TrackingEstimate::default();
+    }
+
+    /// Phase transitions and the sequencer.
+    fn sequence(&mut self, t_s: f64) {
+        let n = self.cfg.supports;
+        let legs_cfg = self.cfg.legs;
+        for i in 0..n {
+            if self.modes[i] == Mode::Frozen {
+                continue;
+            }
+            let phase = self.cycles[i].phase;
+            let since = t_s - self.cycles[i].since_s;
+            match phase {
+                Phase::Setting => {
+                    if self.modes[i] != Mode::Full {
+                        continue;
+                    }
+                    let p = [
+                        self.legs[i][0].pressures.cap_pa,
+                        self.legs[i][1].pressures.cap_pa,
+                    ];
+                    if p.iter().all(|x| *x >= legs_cfg.set_pressure_pa * 0.999) {
+                        self.cycles[i].enter(Phase::Set, t_s);
+                    } else if since > LEG_TIMEOUT_S {
+                        self.events.push(format!("{t_s:.3} s: support {i} did not reach set pressure in {LEG_TIMEOUT_S} s"));
+                        self.cycles[i].enter(Phase::Set, t_s);
+                    }
+                }
+                Phase::Lowering => {
+                    let legs = self.leg_states(i);
+                    let down = legs
+                        .iter()
+                        .zip(self.cycles[i].legs_at_lowering_m)
+                        .all(|(s, q0)| q0 - s.q_m >= legs_cfg.lower_distance_m);
+                    if down || since > LEG_TIMEOUT_S {
+                        if !down {
+                            self.events
+                                .push(format!("{t_s:.3} s: support {i} lowering timed out"));
+                        }
+                        self.cycles[i].enter(Phase::Pulling, t_s);
+                        let step = self.cfg.advance.step_m;
+                        let dur = self.cfg.advance.pull_duration_s;
+                        self.start_pull(i, -step, dur, t_s);
+                        let base_x = f64::from(
+                            self.face.world.bodies[self.face.supports[i].base]
+                                .translation()
+                                .x,
+                        );
+                        self.pull_stats[i] = PullAccumulator {
+                            base_x0: base_x,
+                            ..Default::default()
+                        };
+                    }
+                }
+                Phase::Pulling => {
+                    let end = self.cycles[i]
+                        .reference
+                        .as_ref()
+                        .map_or(t_s, |r| r.start_s + r.duration_s);
+                    if t_s >= end + MOVE_SETTLE_S {
+                        self.cycles[i].reference = None;
+                        let base_x = f64::from(
+                            self.face.world.bodies[self.face.supports[i].base]
+                                .translation()
+                                .x,
+                        );
+                        let st = &mut self.pull_stats[i];
+                        st.travel = base_x - st.base_x0;
+                        st.finished = true;
+                        let c = &mut self.cycles[i];
+                        c.pulls += 1;
+                        c.advanced_this_cycle = true;
+                        c.pulled_stroke_m =
+                            self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+                        c.enter(Phase::Setting, t_s);
+                    }
+                }
+                Phase::Pushing => {
+                    let seq = &self.sequencer;
+                    let front = seq.front.sample(t_s).position_m;
+                    let home = front >= self.face.supports[i].y_m + self.snake_length_m();
+                    let front_end = seq.front.start_s + seq.front.duration_s;
+                    if home && seq.front_idle(t_s) && t_s >= front_end + MOVE_SETTLE_S {
+                        self.cycles[i].pushed_this_cycle = true;
+                        self.cycles[i].enter(Phase::Set, t_s);
+                    }
+                }
+                Phase::Set => {}
+            }
+        }
+        self.sequence_groups(t_s);
+    }
+
+    fn group_set(&self, g: usize) -> bool {
+        self.sequencer.groups[g]
+            .iter()
+            .all(|&i| self.cycles[i].phase == Phase::Set && self.cycles[i].advanced_this_cycle)
+    }
+
+    fn sequence_groups(&mut self, t_s: f64) {
+        if t_s < self.cfg.settle_s || self.sequencer.cycles_done >= self.cfg.advance.cycles {
+            return;
+        }
+        let adv = self.cfg.advance.clone();
+        let n = self.cfg.supports;
+        // the active group finished: the push front may run up to its far edge
+        if let Some(g) = self.sequencer.active_group {
+            if self.group_set(g) {
+                self.sequencer.active_group = None;
+                let far = self.sequencer.groups[g].iter().copied().max().unwrap_or(0);
+                self.sequencer.front_target_m = self.face.supports[far].y_m + 0.5 * PITCH_M;
+            }
+        }
+        if self.sequencer.active_group.is_none()
+            && self.sequencer.next_group < self.sequencer.groups.len()
+        {
+            let g = self.sequencer.next_group;
+            let group = self.sequencer.groups[g].clone();
+            let far = *group.iter().max().unwrap_or(&0) as f64;
+            let shearer = self.sequencer.shearer_support(&adv, t_s, PITCH_M);
+            let neighbours_set = group
+                .iter()
+                .flat_map(|&i| [i.wrapping_sub(1), i + 1])
+                .filter(|j| *j < n && !group.contains(j))
+                .all(|j| self.cycles[j].phase == Phase::Set && self.modes[j] == Mode::Full);
+            let group_ready = group
+                .iter()
+                .all(|&i| self.cycles[i].phase == Phase::Set && self.modes[i] == Mode::Full);
+            if shearer >= far + adv.trail_supports as f64 && neighbours_set && group_ready {
+                for &i in &group {
+                    let legs = self.leg_states(i);
+                    self.cycles[i].legs_at_lowering_m = [legs[0].q_m, legs[1].q_m];
+                    self.cycles[i].enter(Phase::Lowering, t_s);
+                }
+                self.sequencer.active_group = Some(g);
+                self.sequencer.next_group += 1;
+            }
+        }
+        // after the last group the front runs on until every pan is home
+        let all_advanced = self.sequencer.next_group >= self.sequencer.groups.len()
+            && self.sequencer.active_group.is_none();
+        if all_advanced {
+            let last = self.cfg.advance.last_support;
+            self.sequencer.front_target_m =
+                self.face.supports[last].y_m + 0.5 * PITCH_M + self.snake_length_m();
+        }
+        self.sequencer
+            .advance_front(t_s, adv.push_duration_s, adv.group_size as f64 * PITCH_M);
+        // pans behind the front start their push
+        let front = self.sequencer.front.sample(t_s).position_m;
+        for i in 0..n {
+            let c = &self.cycles[i];
+            if c.advanced_this_cycle
+                && !c.pushed_this_cycle
+                && c.phase == Phase::Set
+                && front > self.face.supports[i].y_m
+            {
+                let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+                self.controllers[i].reset(q);
+                self.tracking[i] = TrackingEstimate::default();
+                self.cycles[i].enter(Phase::Pushing, t_s);
+            }
+        }
+        if all_advanced {
+            let advanced: Vec<usize> = self.sequencer.groups.iter().flatten().copied().collect();
+            if advanced
+                .iter()
+                .all(|&i| self.cycles[i].pushed_this_cycle && self.cycles[i].phase == Phase::Set)
+            {
+                self.finish_cycle(t_s);
+            }
+        }
+    }
+
+    /// L = snake supports × pitch [m].
+    fn snake_length_m(&self) -> f64 {
+        self.cfg.advance.snake_supports as f64 * PITCH_M
+    }
+
+    /// The ram's reference of support `i` at `t_s`, if its ram is under position control.
+    fn ram_reference(&self, i: usize, t_s: f64) -> Option<ReferenceSample> {
+        let c = &self.cycles[i];
+        match c.phase {
+            Phase::Pulling => c.reference.as_ref().map(|r| r.sample(t_s)),
+            Phase::Pushing => Some(snake_reference(
+                &self.sequencer.front.sample(t_s),
+                self.face.supports[i].y_m,
+                self.snake_length_m(),
+                self.cfg.advance.step_m,
+                c.pulled_stroke_m,
+            )),
+            _ => None,
+        }
+    }
+
+    fn finish_cycle(&mut self, t_s: f64) {
+        let (bases, pans) = self.lines();
+        let pulls: Vec<MoveMetrics> = self
+            .pull_stats
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.finished)
+            .map(|(i, p)| MoveMetrics {
+                support: i,
+                max_abs_error_mm: p.max * 1e3,
+                mean_abs_error_mm: p.sum_abs / p.n.max(1) as f64 * 1e3,
+                rms_error_mm: (p.sum_sq / p.n.max(1) as f64).sqrt() * 1e3,
+                base_travel_mm: p.travel * 1e3,
+            })
+            .collect();
+        let (smax, ssum, sn) = self.sync;
+        self.cycle_metrics.push(CycleMetrics {
+            cycle: self.sequencer.cycles_done + 1,
+            end_s: t_s,
+            pulls,
+            sync_max_abs_mm: smax * 1e3,
+            sync_mean_abs_mm: if sn > 0 { ssum / sn as f64 * 1e3 } else { 0.0 },
+            conveyor: straightness(&pans),
+            supports: straightness(&bases),
+            support_offsets_mm: lsq_offsets_m(&bases).iter().map(|x| x * 1e3).collect(),
+            pan_offsets_mm: lsq_offsets_m(&pans).iter().map(|x| x * 1e3).collect(),
+        });
+        self.sequencer.cycles_done += 1;
+        self.sync = (0.0, 0.0, 0);
+        for (c, p) in self.cycles.iter_mut().zip(self.pull_stats.iter_mut()) {
+            c.advanced_this_cycle = false;
+            c.pushed_this_cycle = false;
+            *p = PullAccumulator::default();
+        }
+        if self.sequencer.cycles_done >= self.cfg.advance.cycles {
+            self.done = true;
+        } else {
+            let first_y = self.face.supports[self.cfg.advance.first_support].y_m;
+            let done = self.sequencer.cycles_done;
+            self.sequencer = Sequencer::new(&self.cfg.advance, t_s, first_y - 0.5 * PITCH_M);
+            self.sequencer.cycles_done = done;
+        }
+    }
+
+    /// Measure, control and apply every cylinder's force for the coming step.
+    fn actuate(&mut self, t_s: f64) {
+        let dt = self.cfg.physics_dt_s;
+        let sub = self.cfg.hydraulic_substep_s;
+        let legs_cfg = self.cfg.legs;
+        let n = self.cfg.supports;
+        let previous = self.tracking.clone();
+        let mut neighbours = Vec::with_capacity(2);
+        for i in 0..n {
+            if self.modes[i] == Mode::Frozen {
+                continue;
+            }
+            self.face.reset_forces(i);
+            let ram = self.face.supports[i].ram.state(&self.face.world.bodies);
+            let mut command = 0.0;
+            self.ram_error_m[i] = 0.0;
+            if let Some(r_now) = self.ram_reference(i, t_s) {
+                neighbours.clear();
+                for j in [i.wrapping_sub(1), i + 1] {
+                    if j < n && self.cycles[j].phase == self.cycles[i].phase {
+                        neighbours.push(previous[j]);
+                    }
+                }
+                let measured = self.sensors[i].measure(ram.q_m);
+                let lead = self.controllers[i].reference_lead_s();
+                let reference = self.ram_reference(i, t_s + lead).unwrap_or(r_now);
+                let out = self.controllers[i].update(&ControlInput {
+                    t_s,
+                    measured_position_m: measured,
+                    reference,
+                    neighbours: &neighbours,
+                });
+                command = out.command_v;
+                self.tracking[i] = out.tracking;
+                let e = ram.q_m - r_now.position_m;
+                self.ram_error_m[i] = e;
+                if self.cycles[i].phase == Phase::Pulling {
+                    let st = &mut self.pull_stats[i];
+                    st.max = st.max.max(e.abs());
+                    st.sum_abs += e.abs();
+                    st.sum_sq += e * e;
+                    st.n += 1;
+                }
+            }
+            self.ram_command_v[i] = command;
+            let f = self.rams[i].advance(ram.q_m, ram.v_m_s, command, dt, sub);
+            let s = self.face.supports[i].ram;
+            s.apply(&mut self.face.world.bodies, &ram, f);
+            if self.modes[i] != Mode::Full {
+                continue;
+            }
+            let legs = self.leg_states(i);
+            for k in 0..2 {
+                let p1 = self.legs[i][k].pressures.cap_pa;
+                let u = match self.cycles[i].phase {
+                    Phase::Setting if p1 < legs_cfg.set_pressure_pa => legs_cfg.set_command_v,
+                    Phase::Lowering => {
+                        if self.cycles[i].legs_at_lowering_m[k] - legs[k].q_m
+                            < legs_cfg.lower_distance_m
+                        {
+                            legs_cfg.lower_command_v
+                        } else {
+                            0.0
+                        }
+                    }
+                    _ => 0.0,
+                };
+                let f = self.legs[i][k].advance(
+                    legs[k].q_m + LEG_STROKE_OFFSET_M,
+                    legs[k].v_m_s,
+                    u,
+                    dt,
+                    sub,
+                );
+                let stroke = self.face.supports[i].legs[k];
+                stroke.apply(&mut self.face.world.bodies, &legs[k], f);
+            }
+        }
+        // synchronisation of the pulling groups
+        for i in 1..n {
+            if self.cycles[i].phase == Phase::Pulling && self.cycles[i - 1].phase == Phase::Pulling
+            {
+                let d = (self.ram_error_m[i] - self.ram_error_m[i - 1]).abs();
+                self.sync.0 = self.sync.0.max(d);
+                self.sync.1 += d;
+                self.sync.2 += 1;
+            }
+        }
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) {
+        let t_s = self.time_s();
+        self.sequence(t_s);
+        let want = self.desired_modes();
+        self.apply_modes(&want);
+        self.actuate(t_s);
+        let front = self.sequencer.front.sample(t_s + self.cfg.physics_dt_s);
+        let (l, step) = (self.snake_length_m(), self.cfg.advance.step_m);
+        let done = self.sequencer.cycles_done as f64 * step;
+        self.face
+            .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
+        self.face.world.step();
+        self.step += 1;
+    }
+
+    /// Whether every body position is finite.
+    pub fn all_finite(&self) -> bool {
+        self.face
+            .world
+            .bodies
+            .iter()
+            .all(|(_, b)| b.translation().is_finite())
+    }
+
+    /// Metrics of the run so far.
+    pub fn metrics(&self) -> FaceMetrics {
+        let travels: Vec<f64> = self
+            .cycle_metrics
+            .iter()
+            .flat_map(|c| c.pulls.iter().map(|p| p.base_travel_mm))
+            .collect();
+        FaceMetrics {
+            scenario: self.cfg.name.clone(),
+            controller: self.cfg.rams.controller_kind.as_str().into(),
+            supports: self.cfg.supports,
+            stable: self.all_finite() && self.cycle_metrics.len() == self.cfg.advance.cycles,
+            sim_seconds: self.time_s(),
+            steps: self.step,
+            cycles: self.cycle_metrics.clone(),
+            mean_base_travel_mm: if travels.is_empty() {
+                0.0
+            } else {
+                travels.iter().sum::<f64>() / travels.len() as f64
+            },
+            events: self.events.clone(),
+        }
+    }
+
+    /// Total base displacement of support `i` since the start [m].
+    pub fn base_travel_m(&self, i: usize) -> f64 {
+        f64::from(
+            self.face.world.bodies[self.face.supports[i].base]
+                .translation()
+                .x,
+        ) - self.base_x_at_start_m[i]
+    }
+}

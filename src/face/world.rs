@@ -1,0 +1,382 @@
+//! Building the face in rapier: a floor and a roof, N shield supports and N line pans from
+//! their URDFs, the pans chained with yaw-limited joints, each push bar pinned to its pan with
+//! the pan's heave left free.
+//!
+//! World frame: x towards the coal face (the advance direction), y along the face, z up — the
+//! URDFs' own frames. Support i stands at y_i = 1.5·(i − (N − 1)/2): the face is centred on
+//! the origin, so f32 positions keep ≈ 10 µm resolution even on a 300-support (450 m) face.
+//! Every support starts set with its ram extended by one step (the conveyor was pushed).
+
+use super::config::FaceScenario;
+use crate::twin::{instantiate, load_model, Instanced, TwinError};
+use rapier3d::prelude::*;
+
+/// Centre pitch of the supports along the face [m].
+pub const PITCH_M: f64 = 1.5;
+/// Pan origin ahead of the base origin with the ram retracted [m] (`urdf/README.md`).
+pub const PAN_OFFSET_M: f64 = 1.86;
+/// Half-length of a pan: its chain connectors sit at its ends [m].
+const PAN_HALF_LENGTH_M: f32 = 0.75;
+/// Height of the pan-to-pan connectors [m].
+const PAN_CONNECTOR_Z_M: f32 = 0.15;
+/// Yaw freedom between adjacent pans [rad] (±3°, what the dogbone pockets allow).
+pub const PAN_YAW_LIMIT_RAD: f32 = 3.0 * std::f32::consts::PI / 180.0;
+/// Pitch and roll freedom between adjacent pans [rad].
+const PAN_TILT_LIMIT_RAD: f32 = 1.0 * std::f32::consts::PI / 180.0;
+
+/// A prismatic joint seen as a cylinder's stroke: body 2 slides along body 1's local axis.
+#[derive(Debug, Clone, Copy)]
+pub struct Stroke {
+    /// Barrel side.
+    pub body1: RigidBodyHandle,
+    /// Rod side.
+    pub body2: RigidBodyHandle,
+    /// Joint frame in body 1 (its x axis is the slide axis).
+    pub frame1: Pose,
+    /// Joint frame in body 2.
+    pub frame2: Pose,
+}
+
+/// The stroke coordinate and what applying a force needs.
+#[derive(Debug, Clone, Copy)]
+pub struct StrokeState {
+    /// Joint coordinate q [m] (0 at the URDF reference pose).
+    pub q_m: f64,
+    /// q̇ [m/s].
+    pub v_m_s: f64,
+    /// Slide axis, world.
+    pub axis: Vector,
+    /// Where body 2's joint frame is, world.
+    pub point: Vector,
+}
+
+impl Stroke {
+    /// q = (p2 − p1)·n with p_k the joint frame origins and n body 1's slide axis;
+    /// q̇ = (v2(p2) − v1(p2))·n.
+    pub fn state(&self, bodies: &RigidBodySet) -> StrokeState {
+        let (b1, b2) = (&bodies[self.body1], &bodies[self.body2]);
+        let p1 = b1.position().transform_point(self.frame1.translation);
+        let p2 = b2.position().transform_point(self.frame2.translation);
+        let axis = b1
+            .position()
+            .transform_vector(self.frame1.rotation * Vector::X);
+        let rel = b2.velocity_at_point(p2) - b1.velocity_at_point(p2);
+        StrokeState {
+            q_m: f64::from((p2 - p1).dot(axis)),
+            v_m_s: f64::from(rel.dot(axis)),
+            axis,
+            point: p2,
+        }
+    }
+
+    /// Apply `force_n` extending the stroke: +F·n on body 2 and −F·n on body 1, both at body 2's
+    /// joint point (equal and opposite, no net torque from the pair).
+    pub fn apply(&self, bodies: &mut RigidBodySet, s: &StrokeState, force_n: f64) {
+        let f = s.axis * force_n as f32;
+        bodies[self.body2].add_force_at_point(f, s.point, true);
+        bodies[self.body1].add_force_at_point(-f, s.point, true);
+    }
+}
+
+/// The handles of one support and its pan.
+#[derive(Debug, Clone)]
+pub struct SupportBodies {
+    /// Every body of the support, then of its pan.
+    pub all: Vec<RigidBodyHandle>,
+    /// Base.
+    pub base: RigidBodyHandle,
+    /// Canopy.
+    pub canopy: RigidBodyHandle,
+    /// Pan.
+    pub pan: RigidBodyHandle,
+    /// The advancing ("moving") cylinder.
+    pub ram: Stroke,
+    /// The two legs.
+    pub legs: [Stroke; 2],
+    /// URDF link name of each body in `all` (pan links prefixed "pan/").
+    pub names: Vec<String>,
+    /// y of the support along the face [m].
+    pub y_m: f64,
+}
+
+/// The built face.
+pub struct FaceWorld {
+    /// The rapier world.
+    pub world: PhysicsWorld,
+    /// One entry per support.
+    pub supports: Vec<SupportBodies>,
+    /// The conveyor's drive frames at the two gate ends (kinematic, advanced with the snake),
+    /// each with its y along the face and its starting x [m].
+    pub drive_frames: [(RigidBodyHandle, f64, f64); 2],
+}
+
+/// Rapier settings for the face: friction solved in the biased pass too (without it resting
+/// boxes creep under the soft-contact penetration recovery — see [`crate::bench`] settings),
+/// `solver_iterations` substeps, no CCD (nothing moves fast).
+pub fn integration_parameters(dt_s: f64, solver_iterations: usize) -> IntegrationParameters {
+    IntegrationParameters {
+        dt: dt_s as f32,
+        friction_in_bias_pass: true,
+        num_solver_iterations: solver_iterations,
+        num_internal_pgs_iterations: 2,
+        max_ccd_substeps: 0,
+        ..IntegrationParameters::default()
+    }
+}
+
+fn stroke(
+    inst: &Instanced,
+    joints: &ImpulseJointSet,
+    name: &str,
+    urdf: &str,
+) -> Result<Stroke, TwinError> {
+    let h = inst.joints.get(name).ok_or_else(|| {
+        TwinError::invalid(
+            std::path::Path::new(urdf),
+            format!("joint '{name}'"),
+            "is missing (the face drives it)",
+        )
+    })?;
+    let j = joints.get(*h).ok_or_else(|| {
+        TwinError::invalid(
+            std::path::Path::new(urdf),
+            format!("joint '{name}'"),
+            "was not instanced",
+        )
+    })?;
+    Ok(Stroke {
+        body1: j.body1(),
+        body2: j.body2(),
+        frame1: j.data.local_frame1,
+        frame2: j.data.local_frame2,
+    })
+}
+
+fn link(inst: &Instanced, name: &str, urdf: &str) -> Result<RigidBodyHandle, TwinError> {
+    inst.links.get(name).copied().ok_or_else(|| {
+        TwinError::invalid(
+            std::path::Path::new(urdf),
+            format!("link '{name}'"),
+            "is missing (the face needs it)",
+        )
+    })
+}
+
+/// Build the face with base friction `friction[i]` under support i.
+pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinError> {
+    let support_model = load_model(&cfg.support_urdf)?;
+    let pan_model = load_model(&cfg.pan_urdf)?;
+    let surl = cfg.support_urdf.display().to_string();
+    let purl = cfg.pan_urdf.display().to_string();
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -9.81);
+    world.integration_parameters = integration_parameters(cfg.physics_dt_s, 4);
+
+    let ground = world.insert_body(RigidBodyBuilder::fixed());
+    for (normal, z, mu) in [
+        (Vector::Z, 0.0, 1.0),
+        (
+            -Vector::Z,
+            cfg.roof_height_m as f32,
+            cfg.roof_friction as f32,
+        ),
+    ] {
+        world.colliders.insert_with_parent(
+            ColliderBuilder::new(SharedShape::halfspace(normal))
+                .translation(Vector::new(0.0, 0.0, z))
+                .friction(mu)
+                .friction_combine_rule(CoefficientCombineRule::Multiply)
+                .restitution(0.0),
+            ground,
+            &mut world.bodies,
+        );
+    }
+
+    let n = cfg.supports;
+    let step = cfg.advance.step_m as f32;
+    let mut supports = Vec::with_capacity(n);
+    for i in 0..n {
+        let y = PITCH_M * (i as f64 - (n as f64 - 1.0) / 2.0);
+        // Neighbours collide, a support never with itself or its own pan.
+        let member = if i % 2 == 0 {
+            Group::GROUP_2
+        } else {
+            Group::GROUP_3
+        };
+        let groups = crate::twin::self_excluding_groups(member);
+        let root = Pose::from_translation(Vector::new(0.0, y as f32, 0.0));
+        let inst = instantiate(
+            &support_model,
+            root,
+            groups,
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.impulse_joints,
+        )?;
+        // Start with the ram extended by one step: the rod and what hangs on it move ahead.
+        for name in ["ram_rod", "push_bar"] {
+            let h = link(&inst, name, &surl)?;
+            let b = &mut world.bodies[h];
+            let mut p = *b.position();
+            p.translation.x += step;
+            b.set_position(p, true);
+        }
+        let pan_root =
+            Pose::from_translation(Vector::new(PAN_OFFSET_M as f32 + step, y as f32, 0.0));
+        let pan_inst = instantiate(
+            &pan_model,
+            pan_root,
+            groups,
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.impulse_joints,
+        )?;
+        let base = link(&inst, "base", &surl)?;
+        for (name, handles) in &inst.colliders {
+            let mu = if name == "base" {
+                friction[i] as f32
+            } else {
+                1.0
+            };
+            for h in handles {
+                world.colliders[*h].set_friction(mu);
+            }
+        }
+        for handles in pan_inst.colliders.values() {
+            for h in handles {
+                world.colliders[*h].set_friction(cfg.pan_friction as f32);
+            }
+        }
+        let pan = link(&pan_inst, "line_pan", &purl)?;
+        let push_bar = link(&inst, "push_bar", &surl)?;
+        let lug = link(&pan_inst, "push_lug", &purl)?;
+        // Push bar to pan: x, y and all rotations locked, heave (z) free, so the pan carries
+        // its own weight on its own contacts (bench/SCENE.md explains why).
+        let pin = GenericJointBuilder::new(
+            JointAxesMask::LIN_X
+                | JointAxesMask::LIN_Y
+                | JointAxesMask::ANG_X
+                | JointAxesMask::ANG_Y
+                | JointAxesMask::ANG_Z,
+        )
+        .local_anchor1(Vector::new(1.25, 0.0, 0.0))
+        .local_anchor2(Vector::new(-0.46, 0.0, 0.12))
+        .contacts_enabled(false)
+        .build();
+        world.impulse_joints.insert(push_bar, lug, pin, true);
+
+        let mut all = Vec::new();
+        let mut names = Vec::new();
+        for (name, h) in &inst.links {
+            all.push(*h);
+            names.push(name.clone());
+        }
+        for (name, h) in &pan_inst.links {
+            all.push(*h);
+            names.push(format!("pan/{name}"));
+        }
+        // a stable order (HashMap iteration is not)
+        let mut order: Vec<usize> = (0..all.len()).collect();
+        order.sort_by(|a, b| names[*a].cmp(&names[*b]));
+        let all = order.iter().map(|k| all[*k]).collect();
+        let names = order.iter().map(|k| names[*k].clone()).collect();
+        supports.push(SupportBodies {
+            all,
+            base,
+            canopy: link(&inst, "canopy", &surl)?,
+            pan,
+            ram: stroke(&inst, &world.impulse_joints, "ram", &surl)?,
+            legs: [
+                stroke(&inst, &world.impulse_joints, "leg_left", &surl)?,
+                stroke(&inst, &world.impulse_joints, "leg_right", &surl)?,
+            ],
+            names,
+            y_m: y,
+        });
+    }
+    let chain = || {
+        GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
+            .local_anchor1(Vector::new(0.0, PAN_HALF_LENGTH_M, PAN_CONNECTOR_Z_M))
+            .local_anchor2(Vector::new(0.0, -PAN_HALF_LENGTH_M, PAN_CONNECTOR_Z_M))
+            .limits(JointAxis::AngZ, [-PAN_YAW_LIMIT_RAD, PAN_YAW_LIMIT_RAD])
+            .limits(JointAxis::AngX, [-PAN_TILT_LIMIT_RAD, PAN_TILT_LIMIT_RAD])
+            .limits(JointAxis::AngY, [-PAN_TILT_LIMIT_RAD, PAN_TILT_LIMIT_RAD])
+            .contacts_enabled(false)
+            .build()
+    };
+    for i in 1..n {
+        world
+            .impulse_joints
+            .insert(supports[i - 1].pan, supports[i].pan, chain(), true);
+    }
+    // The drive frames anchor the conveyor's ends, one pan length beyond the end pans: the
+    // first pan hangs on the head frame, the last pan carries the tail frame.
+    let pan_x = PAN_OFFSET_M + f64::from(step);
+    let y_head = supports[0].y_m - PITCH_M;
+    let y_tail = supports[n - 1].y_m + PITCH_M;
+    let frame = |world: &mut PhysicsWorld, y: f64| {
+        world.insert_body(
+            RigidBodyBuilder::kinematic_position_based().translation(Vector::new(
+                pan_x as f32,
+                y as f32,
+                0.0,
+            )),
+        )
+    };
+    let head = frame(&mut world, y_head);
+    let tail = frame(&mut world, y_tail);
+    world
+        .impulse_joints
+        .insert(head, supports[0].pan, chain(), true);
+    world
+        .impulse_joints
+        .insert(supports[n - 1].pan, tail, chain(), true);
+    Ok(FaceWorld {
+        world,
+        supports,
+        drive_frames: [(head, y_head, pan_x), (tail, y_tail, pan_x)],
+    })
+}
+
+impl FaceWorld {
+    /// Freeze (fixed in place) or release (dynamic) every body of support `i` and its pan.
+    /// A set support far from any activity is pinned by its roof load; freezing it takes it out
+    /// of the solver, which is what lets a 300-support face cost about what a 30-support one
+    /// does when only a few supports move.
+    pub fn set_frozen(&mut self, i: usize, frozen: bool) {
+        let ty = if frozen {
+            RigidBodyType::Fixed
+        } else {
+            RigidBodyType::Dynamic
+        };
+        for h in &self.supports[i].all {
+            let b = &mut self.world.bodies[*h];
+            if b.body_type() != ty {
+                b.set_body_type(ty, true);
+                if !frozen {
+                    b.set_linvel(Vector::ZERO, true);
+                    b.set_angvel(Vector::ZERO, true);
+                }
+            }
+        }
+    }
+
+    /// Move the drive frames to x0 + `advance_m(y)` for the coming step.
+    pub fn move_drive_frames(&mut self, advance_m: impl Fn(f64) -> f64) {
+        for (h, y, x0) in self.drive_frames {
+            let b = &mut self.world.bodies[h];
+            let mut p = *b.position();
+            p.translation.x = (x0 + advance_m(y)) as f32;
+            b.set_next_kinematic_position(p);
+        }
+    }
+
+    /// Clear the user forces of every dynamic body of support `i`.
+    pub fn reset_forces(&mut self, i: usize) {
+        for h in &self.supports[i].all {
+            let b = &mut self.world.bodies[*h];
+            b.reset_forces(false);
+            b.reset_torques(false);
+        }
+    }
+}
