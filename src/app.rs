@@ -1,6 +1,7 @@
 //! The commands behind the binary: each takes parsed arguments and does the work, so the binary
 //! only parses (and everything here is testable).
 
+use crate::face::{run_face, CsvObserver, FaceMetrics, FaceRunError, FaceScenario, FaceSim};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::paper::{self, CaseResult, PaperError};
@@ -21,6 +22,67 @@ pub enum AppError {
     /// The paper reproduction failed.
     #[error(transparent)]
     Paper(#[from] PaperError),
+    /// A face run failed (its results up to the failure are written).
+    #[error(transparent)]
+    Face(#[from] FaceRunError),
+    /// The face model could not be built.
+    #[error(transparent)]
+    Model(#[from] crate::twin::TwinError),
+}
+
+/// What `facetwin run` ran.
+pub enum RunOutcome {
+    /// A standalone cylinder scenario.
+    Cylinders(RunMetrics),
+    /// A face scenario.
+    Face(Box<FaceMetrics>),
+}
+
+/// The shipped default face scenario.
+pub fn default_face_scenario() -> PathBuf {
+    scenarios_dir().join("face-30.toml")
+}
+
+/// Whether a scenario file describes a face (it has a top-level `supports` key).
+pub fn is_face_scenario(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key("supports"))
+}
+
+/// `facetwin run`: a face scenario through the twin, anything else on the standalone plant.
+pub fn run_any(
+    scenario: &Path,
+    out: &Path,
+    controller: Option<ControllerKind>,
+) -> Result<RunOutcome, AppError> {
+    if is_face_scenario(scenario) {
+        Ok(RunOutcome::Face(Box::new(run_face_scenario(
+            scenario, out, controller,
+        )?)))
+    } else {
+        Ok(RunOutcome::Cylinders(run_scenario(
+            scenario, out, controller,
+        )?))
+    }
+}
+
+/// Run a face scenario headless: `DIR/metrics.json`, `DIR/face_timeseries.csv`,
+/// `DIR/cycles.csv`.
+pub fn run_face_scenario(
+    scenario: &Path,
+    out: &Path,
+    controller: Option<ControllerKind>,
+) -> Result<FaceMetrics, AppError> {
+    let mut cfg = FaceScenario::load(scenario)?;
+    if let Some(kind) = controller {
+        cfg.rams.controller_kind = kind;
+    }
+    let mut sim = FaceSim::new(cfg)?;
+    let mut csv = CsvObserver::new(out)?;
+    run_face(&mut sim, &mut [&mut csv])?;
+    Ok(sim.metrics())
 }
 
 /// The folder of the shipped scenarios (`assets/scenarios` beside the crate, or next to the

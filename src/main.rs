@@ -34,13 +34,17 @@ impl From<ControllerArg> for ControllerKind {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run one scenario on the standalone cylinder plant; writes timeseries.csv and metrics.json.
+    /// Run a scenario: a face scenario through the twin (default: the shipped 30-support face),
+    /// a cylinder scenario on the standalone plant. Writes CSV and metrics.json into --out.
     Run {
-        /// Scenario file (TOML), e.g. assets/scenarios/paper-sim.toml.
-        scenario: PathBuf,
+        /// Scenario file (TOML); default assets/scenarios/face-30.toml.
+        scenario: Option<PathBuf>,
         /// Output folder.
         #[arg(long, default_value = "out/run")]
         out: PathBuf,
+        /// Run without a window even if a display is present.
+        #[arg(long)]
+        headless: bool,
         /// Use this controller instead of the scenario's.
         #[arg(long, value_enum)]
         controller: Option<ControllerArg>,
@@ -55,7 +59,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -64,25 +68,30 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Run {
             scenario,
             out,
+            headless: _,
             controller,
-        }) => {
-            let m = facetwin::app::run_scenario(&scenario, &out, controller.map(Into::into))
-                .with_context(|| format!("running {}", scenario.display()))?;
-            println!("{}", serde_json::to_string_pretty(&m)?);
-            eprintln!(
-                "wrote {}/timeseries.csv and {}/metrics.json",
-                out.display(),
-                out.display()
-            );
-        }
-        Some(Command::Paper { out }) => paper(out)?,
-        None => paper(PathBuf::from("out/paper"))?,
+        }) => run(scenario, out, controller.map(Into::into)),
+        Some(Command::Paper { out }) => paper(out),
+        None => run(None, PathBuf::from("out/run"), None),
     }
+}
+
+fn run(scenario: Option<PathBuf>, out: PathBuf, controller: Option<ControllerKind>) -> Result<()> {
+    let scenario = scenario.unwrap_or_else(facetwin::app::default_face_scenario);
+    let outcome = facetwin::app::run_any(&scenario, &out, controller)
+        .with_context(|| format!("running {}", scenario.display()))?;
+    match outcome {
+        facetwin::app::RunOutcome::Cylinders(m) => {
+            println!("{}", serde_json::to_string_pretty(&m)?)
+        }
+        facetwin::app::RunOutcome::Face(m) => println!("{}", facetwin::face::report::summary(&m)),
+    }
+    eprintln!("wrote {}", out.display());
     Ok(())
 }
 

@@ -4,9 +4,12 @@
 
 pub mod config;
 pub mod cycle;
+pub mod output;
+pub mod report;
 pub mod run;
 pub mod straightness;
 pub mod world;
 
 pub use config::FaceScenario;
+pub use output::{run_face, CsvObserver, FaceObserver, FaceRunError};
 pub use run::{FaceMetrics, FaceSim};

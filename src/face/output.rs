@@ -1,0 +1,204 @@
+//! Recording a face run: observers called by [`run_face`] at the start, every
+//! `log_every_steps` physics steps and at the end. The CSV observer writes
+//! `face_timeseries.csv` (one row per logged step: `time_s, shearer_support`, then per support
+//! `s{i}_phase, s{i}_ram_stroke_m, s{i}_ram_error_m, s{i}_ram_command_v, s{i}_ram_cap_pa,
+//! s{i}_ram_rod_pa, s{i}_leg_cap_pa, s{i}_base_x_m, s{i}_pan_x_m`) and `cycles.csv` (one row
+//! per cycle and support: offsets, travel and pull tracking); rows are written as they come,
+//! so an interrupted run keeps everything up to its last logged step.
+
+use super::run::FaceSim;
+use super::world::PITCH_M;
+use crate::output::OutputError;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Something that records a face run.
+pub trait FaceObserver {
+    /// Once, before the first step.
+    fn start(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
+    /// Every `log_every_steps` steps.
+    fn log(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
+    /// Once, after the last step (also after an error, with what was reached).
+    fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
+}
+
+/// CSV files in a folder.
+pub struct CsvObserver {
+    dir: PathBuf,
+    series: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl CsvObserver {
+    /// Write into `dir` (created).
+    pub fn new(dir: &Path) -> Result<Self, OutputError> {
+        std::fs::create_dir_all(dir).map_err(OutputError::io(dir))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            series: None,
+        })
+    }
+
+    fn path(&self) -> PathBuf {
+        self.dir.join("face_timeseries.csv")
+    }
+}
+
+/// Phase as a small integer for CSV: 0 set, 1 setting, 2 lowering, 3 pulling, 4 pushing.
+fn phase_code(p: super::cycle::Phase) -> u8 {
+    use super::cycle::Phase::*;
+    match p {
+        Set => 0,
+        Setting => 1,
+        Lowering => 2,
+        Pulling => 3,
+        Pushing => 4,
+    }
+}
+
+impl FaceObserver for CsvObserver {
+    fn start(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
+        let path = self.path();
+        let f = std::fs::File::create(&path).map_err(OutputError::io(&path))?;
+        let mut w = std::io::BufWriter::new(f);
+        let mut header = String::from("time_s,shearer_support");
+        for i in 0..sim.cfg.supports {
+            for c in [
+                "phase",
+                "ram_stroke_m",
+                "ram_error_m",
+                "ram_command_v",
+                "ram_cap_pa",
+                "ram_rod_pa",
+                "leg_cap_pa",
+                "base_x_m",
+                "pan_x_m",
+            ] {
+                header.push_str(&format!(",s{i}_{c}"));
+            }
+        }
+        writeln!(w, "{header}").map_err(OutputError::io(&path))?;
+        self.series = Some(w);
+        Ok(())
+    }
+
+    fn log(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
+        let path = self.path();
+        let Some(w) = self.series.as_mut() else {
+            return Ok(());
+        };
+        let t = sim.time_s();
+        let mut line = format!(
+            "{t:.4},{:.3}",
+            sim.sequencer.shearer_support(&sim.cfg.advance, t, PITCH_M)
+        );
+        for i in 0..sim.cfg.supports {
+            let s = sim.sample(i);
+            line.push_str(&format!(
+                ",{},{:.6},{:.6e},{:.4},{:.4e},{:.4e},{:.4e},{:.6},{:.6}",
+                phase_code(s.phase),
+                s.ram_stroke_m,
+                s.ram_error_m,
+                s.ram_command_v,
+                s.ram_cap_pa,
+                s.ram_rod_pa,
+                s.leg_cap_pa,
+                s.base_x_m,
+                s.pan_x_m
+            ));
+        }
+        writeln!(w, "{line}").map_err(OutputError::io(&path))
+    }
+
+    fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
+        let path = self.path();
+        if let Some(w) = self.series.as_mut() {
+            w.flush().map_err(OutputError::io(&path))?;
+        }
+        let cycles = self.dir.join("cycles.csv");
+        let mut w = std::io::BufWriter::new(
+            std::fs::File::create(&cycles).map_err(OutputError::io(&cycles))?,
+        );
+        writeln!(
+            w,
+            "cycle,support,friction,support_offset_mm,pan_offset_mm,base_travel_mm,pull_max_abs_error_mm,pull_rms_error_mm"
+        )
+        .map_err(OutputError::io(&cycles))?;
+        for c in sim.cycle_metrics() {
+            for i in 0..sim.cfg.supports {
+                let pull = c.pulls.iter().find(|p| p.support == i);
+                writeln!(
+                    w,
+                    "{},{},{:.4},{:.4},{:.4},{},{},{}",
+                    c.cycle,
+                    i,
+                    sim.friction[i],
+                    c.support_offsets_mm[i],
+                    c.pan_offsets_mm[i],
+                    pull.map_or(String::new(), |p| format!("{:.4}", p.base_travel_mm)),
+                    pull.map_or(String::new(), |p| format!("{:.4}", p.max_abs_error_mm)),
+                    pull.map_or(String::new(), |p| format!("{:.4}", p.rms_error_mm)),
+                )
+                .map_err(OutputError::io(&cycles))?;
+            }
+        }
+        w.flush().map_err(OutputError::io(&cycles))?;
+        crate::output::write_json(&self.dir.join("metrics.json"), &sim.metrics())
+    }
+}
+
+/// Why a face run stopped early.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FaceRunError {
+    /// The model could not be built.
+    #[error(transparent)]
+    Model(#[from] crate::twin::TwinError),
+    /// A result could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A body left the finite numbers.
+    #[error("the simulation diverged at t = {time_s:.3} s (a body position is not finite)")]
+    Diverged {
+        /// When.
+        time_s: f64,
+    },
+}
+
+/// Run a built face to its end, calling the observers. On divergence or a write error, every
+/// observer still gets `finish` with what was reached before the error is returned.
+pub fn run_face(
+    sim: &mut FaceSim,
+    observers: &mut [&mut dyn FaceObserver],
+) -> Result<(), FaceRunError> {
+    for o in observers.iter_mut() {
+        o.start(sim)?;
+    }
+    let every = sim.cfg.log_every_steps as u64;
+    let mut result = Ok(());
+    while !sim.finished() {
+        sim.step();
+        if sim.steps() % every == 0 {
+            if !sim.all_finite() {
+                result = Err(FaceRunError::Diverged {
+                    time_s: sim.time_s(),
+                });
+                break;
+            }
+            for o in observers.iter_mut() {
+                if let Err(e) = o.log(sim) {
+                    result = Err(e.into());
+                }
+            }
+            if result.is_err() {
+                break;
+            }
+        }
+    }
+    for o in observers.iter_mut() {
+        let r = o.finish(sim);
+        if result.is_ok() {
+            result = r.map_err(Into::into);
+        }
+    }
+    result
+}
