@@ -150,6 +150,8 @@ pub struct FaceSim {
     events: Vec<String>,
     base_x_at_start_m: Vec<f64>,
     done: bool,
+    gripped: Vec<bool>,
+    slipping: Vec<bool>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -234,6 +236,8 @@ impl FaceSim {
             events: Vec::new(),
             base_x_at_start_m,
             done: false,
+            gripped: vec![false; n],
+            slipping: vec![false; n],
             face,
             cfg,
         })
@@ -497,8 +501,10 @@ impl FaceSim {
         if let Some(g) = self.sequencer.active_group {
             if self.group_set(g) {
                 self.sequencer.active_group = None;
-                let far = self.sequencer.groups[g].iter().copied().max().unwrap_or(0);
-                self.sequencer.front_target_m = self.face.supports[far].y_m + 0.5 * PITCH_M;
+                // One support short of the group: the pan beside the next group to pull stays
+                // locked by its ram's closed valve instead of under position control.
+                let near = self.sequencer.groups[g].iter().copied().min().unwrap_or(0);
+                self.sequencer.front_target_m = self.face.supports[near].y_m - 1.5 * PITCH_M;
             }
         }
         if self.sequencer.active_group.is_none()
@@ -717,12 +723,51 @@ impl FaceSim {
         }
     }
 
+    /// Static friction of the bases (see [`FaceWorld::set_grip`]): a standing support is gripped
+    /// unless the horizontal force on its grip exceeded μ·N in the last step, in which case it
+    /// slides until its base is (nearly) at rest again.
+    fn update_grips(&mut self, t_s: f64) {
+        const SUPPORT_WEIGHT_N: f64 = 12_000.0 * 9.81;
+        for i in 0..self.cfg.supports {
+            if self.modes[i] != Mode::Full {
+                self.gripped[i] = false;
+                continue;
+            }
+            if self.gripped[i] {
+                let legs: f64 = self.legs[i].iter().map(|l| l.force_n().max(0.0)).sum();
+                let limit = self.friction[i] * (SUPPORT_WEIGHT_N + legs);
+                if self.face.grip_force_n(i) > limit {
+                    self.slipping[i] = true;
+                    self.events.push(format!(
+                        "{t_s:.3} s: support {i} slipped (static friction exceeded)"
+                    ));
+                }
+            }
+            let speed = self.face.world.bodies[self.face.supports[i].base]
+                .linvel()
+                .length();
+            if self.slipping[i] && speed < 1e-3 {
+                self.slipping[i] = false;
+            }
+            let standing = matches!(
+                self.cycles[i].phase,
+                Phase::Set | Phase::Setting | Phase::Pushing
+            );
+            let want = standing && !self.slipping[i];
+            if want != self.gripped[i] {
+                self.face.set_grip(i, want);
+                self.gripped[i] = want;
+            }
+        }
+    }
+
     /// One physics step.
     pub fn step(&mut self) {
         let t_s = self.time_s();
         self.sequence(t_s);
         let want = self.desired_modes();
         self.apply_modes(&want);
+        self.update_grips(t_s);
         self.actuate(t_s);
         let front = self.sequencer.front.sample(t_s + self.cfg.physics_dt_s);
         let (l, step) = (self.snake_length_m(), self.cfg.advance.step_m);

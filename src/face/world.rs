@@ -97,6 +97,8 @@ pub struct SupportBodies {
     pub names: Vec<String>,
     /// y of the support along the face [m].
     pub y_m: f64,
+    /// The base's static-friction grip on the floor (see [`FaceWorld::set_grip`]).
+    pub grip: ImpulseJointHandle,
 }
 
 /// The built face.
@@ -114,12 +116,29 @@ pub struct FaceWorld {
 /// boxes creep under the soft-contact penetration recovery — see [`crate::bench`] settings),
 /// `solver_iterations` substeps, no CCD (nothing moves fast).
 pub fn integration_parameters(dt_s: f64, solver_iterations: usize) -> IntegrationParameters {
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
     IntegrationParameters {
         dt: dt_s as f32,
-        friction_in_bias_pass: true,
-        num_solver_iterations: solver_iterations,
-        num_internal_pgs_iterations: 2,
+        friction_in_bias_pass: env("FT_BIAS", 1) == 1,
+        num_solver_iterations: env("FT_ITERS", solver_iterations),
+        num_internal_pgs_iterations: env("FT_PGS", 2),
         max_ccd_substeps: 0,
+        friction_model: if env("FT_COULOMB", 0) == 1 {
+            FrictionModel::Coulomb
+        } else {
+            FrictionModel::Simplified
+        },
+        contact_recycling: env("FT_RECYCLE", 1) == 1,
+        warmstart_joints: env("FT_WARMJ", 0) == 1,
+        contact_softness: SpringCoefficients::new(
+            env("FT_HZ", 30) as f32,
+            env("FT_ZETA", 5) as f32,
+        ),
         ..IntegrationParameters::default()
     }
 }
@@ -160,6 +179,16 @@ fn link(inst: &Instanced, name: &str, urdf: &str) -> Result<RigidBodyHandle, Twi
             "is missing (the face needs it)",
         )
     })
+}
+
+/// A joint holding the base where it stands in the floor plane (x, y and yaw locked; heave,
+/// roll and pitch free, so the contacts still carry the load).
+fn grip_joint(base: &RigidBody) -> GenericJoint {
+    GenericJointBuilder::new(JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Z)
+        .local_frame1(*base.position())
+        .local_frame2(Pose::IDENTITY)
+        .contacts_enabled(true)
+        .build()
 }
 
 /// Build the face with base friction `friction[i]` under support i.
@@ -280,7 +309,14 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         order.sort_by(|a, b| names[*a].cmp(&names[*b]));
         let all = order.iter().map(|k| all[*k]).collect();
         let names = order.iter().map(|k| names[*k].clone()).collect();
+        let grip = world
+            .impulse_joints
+            .insert(ground, base, grip_joint(&world.bodies[base]), true);
+        if let Some(j) = world.impulse_joints.get_mut(grip, false) {
+            j.data.set_enabled(false);
+        }
         supports.push(SupportBodies {
+            grip,
             all,
             base,
             canopy: link(&inst, "canopy", &surl)?,
@@ -359,6 +395,43 @@ impl FaceWorld {
                 }
             }
         }
+    }
+
+    /// Engage (at the base's current pose) or release the static-friction grip of support `i`.
+    ///
+    /// Rapier's friction is a velocity constraint solved against soft, slightly penetrating
+    /// contacts: under a sustained tangential load — the horizontal thrust of the inclined legs
+    /// of a set support, ≈ 0.2 of its normal load — a resting 12 t base creeps ≈ 0.1 mm/s even
+    /// with friction in the biased pass. A standing base is therefore held by a joint in the
+    /// floor plane while the horizontal force it carries stays below μ·N (static friction), and
+    /// released — sliding on the contacts' Coulomb friction — when it does not, or while the
+    /// support is lowered and pulled.
+    pub fn set_grip(&mut self, i: usize, engaged: bool) {
+        let base = self.supports[i].base;
+        let pose = *self.world.bodies[base].position();
+        if let Some(j) = self
+            .world
+            .impulse_joints
+            .get_mut(self.supports[i].grip, true)
+        {
+            if engaged && !j.data.is_enabled() {
+                j.data.local_frame1 = pose;
+            }
+            j.data.set_enabled(engaged);
+        }
+    }
+
+    /// Horizontal force the grip of support `i` carried in the last step [N] (0 if released).
+    pub fn grip_force_n(&self, i: usize) -> f64 {
+        let dt = f64::from(self.world.integration_parameters.dt);
+        self.world
+            .impulse_joints
+            .get(self.supports[i].grip)
+            .filter(|j| j.data.is_enabled())
+            .map_or(0.0, |j| {
+                let imp = j.impulses;
+                f64::from((imp[0] * imp[0] + imp[1] * imp[1]).sqrt()) / dt
+            })
     }
 
     /// Move the drive frames to x0 + `advance_m(y)` for the coming step.
