@@ -15,8 +15,17 @@
 //!   force acts along the base's y axis through the pan's centre, on pan and base.
 //! * **Chain** (variant free): a [`SphericalJoint`] at the centre of each 20.9 mm end gap, with
 //!   no joint limits: as in the reference engines the ±3° yaw limit comes from the pan ends
-//!   touching (pan–pan contacts stay enabled).
-//! * **Held** (variant held): each pan is welded to the floor body by a [`FixedJoint`].
+//!   touching (pan–pan contacts stay enabled). The joint has the compliance of the MuJoCo
+//!   build's `connect` (solref 0.004 s, damping ratio 1, i.e. a 1/(2π·0.004 s) ≈ 40 Hz,
+//!   critically damped constraint, [`CHAIN_SOFTNESS`]). Rapier's default joint (10⁶ Hz,
+//!   rigid) made the under-converged chain solve leak friction: pans under a 3 kN pull, well
+//!   below their 4.4 kN breakaway, crept ~0.1 mm/s.
+//! * **Held** (variant held): the pans are welded to the world. By default ([`PanHold::FixedBody`])
+//!   each pan is a fixed body at its starting pose: that *is* a rigid weld, and the same
+//!   results as the joint within 0.01 mm at half the cost. [`PanHold::WeldJoint`] builds the
+//!   literal weld, a [`FixedJoint`] to a collider-less fixed anchor per pan (not to the floor
+//!   body: the narrow phase looks up the joints between the two bodies of every floor contact
+//!   pair, and N joints on the floor body would make each step O(N²)).
 //! * **Same-unit filter**: contacts between jointed bodies are switched off on the joints, and
 //!   every collider of unit i is in collision group `i mod 32` and filters that group out, so
 //!   base, canopy and pan of one unit never collide. Units sharing a group are ≥ 48 m apart and
@@ -52,6 +61,12 @@ const PAN_Y_M: f32 = 2.45;
 const PAN_FRICTION: f32 = 0.3;
 /// Chain ball joints sit at the middle of the end gap, pan-local x = ±0.75 m.
 const CHAIN_ANCHOR_X_M: f32 = 0.75;
+/// Compliance of the conveyor-chain ball joints: MuJoCo `solref = (0.004 s, 1)` as rapier
+/// spring coefficients, natural frequency `1/(2π·τ)` Hz and damping ratio 1.
+pub const CHAIN_SOFTNESS: SpringCoefficients<f32> = SpringCoefficients {
+    natural_frequency: 1.0 / (2.0 * std::f32::consts::PI * 0.004),
+    damping_ratio: 1.0,
+};
 /// Leg stiffness K and damping C of the two legs together, N/m and N·s/m.
 const LEG_STIFFNESS_N_PER_M: f64 = 2.0 * 2.2e7;
 const LEG_DAMPING_N_S_PER_M: f64 = 2.0 * 1.1e5;
@@ -135,6 +150,17 @@ impl RamMode {
     }
 }
 
+/// How the pans of variant held are welded to the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PanHold {
+    /// Each pan is a fixed body: a perfectly rigid weld.
+    #[default]
+    FixedBody,
+    /// Each pan is dynamic and welded by a [`FixedJoint`] to its own fixed anchor body.
+    WeldJoint,
+}
+
 /// Everything a face benchmark run needs.
 #[derive(Debug, Clone)]
 pub struct FaceBenchConfig {
@@ -150,9 +176,17 @@ pub struct FaceBenchConfig {
     pub friction_dir: PathBuf,
     /// Seed of the friction draw when no file exists for N.
     pub friction_seed: u64,
+    /// How held pans are welded to the world (ignored by variant free).
+    pub pan_hold: PanHold,
     /// Cylinder parameters (the benchmark's by default).
     pub cylinder: RamCylinderParams,
-    /// Rapier parameters; `dt` is the physics step.
+    /// Physics step, s (the description's 1 ms by default).
+    pub physics_dt_s: f64,
+    /// Hydraulic + PI sub-steps per physics step (1 by default). With `k > 1` the loop is
+    /// multi-rate: the cylinder and PI advance `k` times at `physics_dt_s / k` inside each
+    /// physics step and the ram gets the mean of their forces (see [`run_face_bench`]).
+    pub hydraulic_substeps: u32,
+    /// Rapier parameters; their `dt` is replaced by `physics_dt_s`.
     pub integration_parameters: IntegrationParameters,
     /// Let rapier put resting bodies to sleep (off by default: timings then cover every body).
     pub allow_sleep: bool,
@@ -173,7 +207,10 @@ impl FaceBenchConfig {
             sim_seconds: mode.default_sim_seconds(),
             friction_dir: friction_dir.into(),
             friction_seed: 0,
+            pan_hold: PanHold::default(),
             cylinder: RamCylinderParams::default(),
+            physics_dt_s: FACE_DT_S,
+            hydraulic_substeps: 1,
             integration_parameters: face_integration_parameters(FACE_DT_S),
             allow_sleep: false,
         }
@@ -244,7 +281,10 @@ fn cuboid(size_m: [f32; 3]) -> ColliderBuilder {
 fn build_scene(cfg: &FaceBenchConfig, friction: &[f64]) -> FaceScene {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -GRAVITY_M_PER_S2 as f32);
-    world.integration_parameters = cfg.integration_parameters;
+    world.integration_parameters = IntegrationParameters {
+        dt: cfg.physics_dt_s as f32,
+        ..cfg.integration_parameters
+    };
 
     let floor = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(
@@ -279,8 +319,15 @@ fn build_scene(cfg: &FaceBenchConfig, friction: &[f64]) -> FaceScene {
                 .mass(CANOPY_MASS_KG)
                 .collision_groups(groups),
         );
+        let pan_centre = Vector::new(x, PAN_Y_M, PAN_SIZE_M[2] / 2.0);
+        let held = cfg.variant == FaceVariant::Held;
+        let pan_body = if held && cfg.pan_hold == PanHold::FixedBody {
+            RigidBodyBuilder::fixed().translation(pan_centre)
+        } else {
+            body(pan_centre.x, pan_centre.y, pan_centre.z)
+        };
         let (pan, _) = world.insert(
-            body(x, PAN_Y_M, PAN_SIZE_M[2] / 2.0),
+            pan_body,
             cuboid(PAN_SIZE_M)
                 .mass(PAN_MASS_KG)
                 .friction(PAN_FRICTION)
@@ -301,11 +348,11 @@ fn build_scene(cfg: &FaceBenchConfig, friction: &[f64]) -> FaceScene {
         .local_anchor2(Vector::ZERO)
         .contacts_enabled(false);
         world.impulse_joints.insert(base, pan, ram, true);
-        if cfg.variant == FaceVariant::Held {
-            let weld = FixedJointBuilder::new()
-                .local_anchor1(Vector::new(x, PAN_Y_M, PAN_SIZE_M[2] / 2.0))
-                .local_anchor2(Vector::ZERO);
-            world.impulse_joints.insert(floor, pan, weld, true);
+        if held && cfg.pan_hold == PanHold::WeldJoint {
+            let anchor = world.insert_body(RigidBodyBuilder::fixed().translation(pan_centre));
+            world
+                .impulse_joints
+                .insert(anchor, pan, FixedJointBuilder::new(), true);
         }
         units.push(UnitBodies { base, canopy, pan });
     }
@@ -313,7 +360,8 @@ fn build_scene(cfg: &FaceBenchConfig, friction: &[f64]) -> FaceScene {
         for pair in units.windows(2) {
             let chain = SphericalJointBuilder::new()
                 .local_anchor1(Vector::new(CHAIN_ANCHOR_X_M, 0.0, 0.0))
-                .local_anchor2(Vector::new(-CHAIN_ANCHOR_X_M, 0.0, 0.0));
+                .local_anchor2(Vector::new(-CHAIN_ANCHOR_X_M, 0.0, 0.0))
+                .softness(CHAIN_SOFTNESS);
             world
                 .impulse_joints
                 .insert(pair[0].pan, pair[1].pan, chain, true);
@@ -347,12 +395,14 @@ struct UnitDrive {
 ///
 /// Leg: `F_leg = −K(q_leg − q_ref) − C·q̇_leg`, `q_ref = (m_c·g + roof)/K`, on canopy (+) and base
 /// (−). Ram: `e = r(t) − q`, `u = PI(e)`, `F = A1·P1 − A2·P2` on pan (+y_base) and base (−), then
-/// the pressures advance one explicit-Euler step with u, q and v.
+/// the pressures advance one explicit-Euler step with u, q and v. With `k` hydraulic sub-steps of
+/// `h = dt/k`, sub-step `j` uses `t + j·h` and the extrapolated `q + j·h·v`, and the ram force is
+/// the mean of the `k` forces.
 fn actuate(scene: &mut FaceScene, drives: &mut [UnitDrive], cfg: &FaceBenchConfig, time_s: f64) {
-    let dt_s = f64::from(cfg.integration_parameters.dt);
+    let substeps = cfg.hydraulic_substeps.max(1);
+    let hyd_dt_s = cfg.physics_dt_s / f64::from(substeps);
     let leg_ref_m =
         (f64::from(CANOPY_MASS_KG) * GRAVITY_M_PER_S2 + ROOF_LOAD_N) / LEG_STIFFNESS_N_PER_M;
-    let reference_m = ram_reference_m(time_s);
     let bodies = &mut scene.world.bodies;
     for (unit, drive) in scene.units.iter().zip(drives.iter_mut()) {
         let base = &bodies[unit.base];
@@ -363,12 +413,19 @@ fn actuate(scene: &mut FaceScene, drives: &mut [UnitDrive], cfg: &FaceBenchConfi
         let ram_force_n = match cfg.mode {
             RamMode::Const => CONST_RAM_FORCE_N,
             RamMode::Hyd => {
-                let valve = drive.pi.update(reference_m - ram.q_m, dt_s);
-                let force_n = drive.cylinder.force_n(&cfg.cylinder);
-                drive
-                    .cylinder
-                    .step(&cfg.cylinder, valve, ram.q_m, ram.v_m_per_s, dt_s);
-                force_n
+                let mut force_sum_n = 0.0;
+                for j in 0..substeps {
+                    let lead_s = f64::from(j) * hyd_dt_s;
+                    let q_m = ram.q_m + lead_s * ram.v_m_per_s;
+                    let valve = drive
+                        .pi
+                        .update(ram_reference_m(time_s + lead_s) - q_m, hyd_dt_s);
+                    force_sum_n += drive.cylinder.force_n(&cfg.cylinder);
+                    drive
+                        .cylinder
+                        .step(&cfg.cylinder, valve, q_m, ram.v_m_per_s, hyd_dt_s);
+                }
+                force_sum_n / f64::from(substeps)
             }
         };
         let leg_force = leg.axis * leg_force_n as f32;
@@ -398,7 +455,7 @@ pub fn run_face_bench(cfg: &FaceBenchConfig) -> Result<FaceBenchReport, BenchErr
             "supports must be at least 1".into(),
         ));
     }
-    let dt_s = f64::from(cfg.integration_parameters.dt);
+    let dt_s = cfg.physics_dt_s;
     if !(dt_s > 0.0 && cfg.sim_seconds.is_finite() && cfg.sim_seconds >= 0.0) {
         return Err(BenchError::InvalidConfig(format!(
             "need dt > 0 and a finite sim_seconds ≥ 0 (dt = {dt_s} s, sim_seconds = {})",

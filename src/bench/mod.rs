@@ -15,7 +15,9 @@ mod report;
 mod settings;
 
 pub use error::BenchError;
-pub use face_scene::{run_face_bench, FaceBenchConfig, FaceVariant, RamMode};
+pub use face_scene::{
+    run_face_bench, FaceBenchConfig, FaceVariant, PanHold, RamMode, CHAIN_SOFTNESS,
+};
 pub use friction::{load_or_draw_friction, FrictionSource, FRICTION_MAX, FRICTION_MIN};
 pub use hydraulics::{RamCylinder, RamCylinderParams, RamPi};
 pub use report::{format_human, straightness_m, FaceBenchReport};

@@ -25,6 +25,8 @@ pub struct FaceBenchReport {
     pub steps: u64,
     /// Physics step length, s.
     pub dt_seconds: f64,
+    /// Hydraulic + PI sub-steps per physics step.
+    pub hydraulic_substeps: u32,
     /// Steps per wall second of the whole loop.
     pub steps_per_second: f64,
     /// Wall seconds of the whole loop per simulated second.
@@ -64,7 +66,7 @@ impl FaceBenchReport {
         end: &[[Vector; 2]],
         x_shift_m: f64,
     ) -> Self {
-        let dt_s = f64::from(cfg.integration_parameters.dt);
+        let dt_s = cfg.physics_dt_s;
         let sim_seconds = steps as f64 * dt_s;
         let travel_mm = |body: usize| -> Vec<f64> {
             start
@@ -97,6 +99,7 @@ impl FaceBenchReport {
             physics_seconds,
             steps,
             dt_seconds: dt_s,
+            hydraulic_substeps: cfg.hydraulic_substeps.max(1),
             steps_per_second: if wall_seconds > 0.0 {
                 steps as f64 / wall_seconds
             } else {
@@ -139,7 +142,7 @@ pub fn straightness_m(points: &[(f64, f64)]) -> f64 {
 pub fn format_human(report: &FaceBenchReport) -> String {
     let r = report;
     format!(
-        "face bench: N = {n}, variant {variant}, mode {mode}, {sim:.3} s simulated, dt = {dt_ms} ms, {iters} solver iterations\n\
+        "face bench: N = {n}, variant {variant}, mode {mode}, {sim:.3} s simulated, dt = {dt_ms} ms ({subs} hydraulic sub-steps), {iters} solver iterations\n\
          speed:    {sps:.0} steps/s, {wall_per:.3} wall s per simulated s ({wall:.3} s wall, {phys:.3} s in the physics step = {phys_per:.3} s per simulated s)\n\
          bases:    mean travel {base:.3} mm (min {bmin:.3}, max {bmax:.3}), straightness {straight:.3} mm, max x drift {xd:.3} mm\n\
          pans:     mean travel {pan:.3} mm",
@@ -148,6 +151,7 @@ pub fn format_human(report: &FaceBenchReport) -> String {
         mode = r.mode.as_str(),
         sim = r.sim_seconds,
         dt_ms = r.dt_seconds * 1000.0,
+        subs = r.hydraulic_substeps,
         iters = r.solver_iterations,
         sps = r.steps_per_second,
         wall_per = r.wall_per_sim_second,
