@@ -17,12 +17,12 @@
 //!   no joint limits: as in the reference engines the ±3° yaw limit comes from the pan ends
 //!   touching (pan–pan contacts stay enabled). The joint has the compliance of the MuJoCo
 //!   build's `connect` (solref 0.004 s, damping ratio 1, i.e. a 1/(2π·0.004 s) ≈ 40 Hz,
-//!   critically damped constraint, [`CHAIN_SOFTNESS`]). Rapier's default joint (10⁶ Hz,
-//!   rigid) made the under-converged chain solve leak friction: pans under a 3 kN pull, well
-//!   below their 4.4 kN breakaway, crept ~0.1 mm/s.
+//!   critically damped constraint, [`CHAIN_SOFTNESS`]). With rapier's default joint (10⁶ Hz,
+//!   rigid) the under-converged chain solve leaks friction: pans under a 3 kN pull, well below
+//!   their 4.4 kN breakaway, crept ~0.5 mm/s (still ~0.1 mm/s at 4 substeps).
 //! * **Held** (variant held): the pans are welded to the world. By default ([`PanHold::FixedBody`])
-//!   each pan is a fixed body at its starting pose: that *is* a rigid weld, and the same
-//!   results as the joint within 0.01 mm at half the cost. [`PanHold::WeldJoint`] builds the
+//!   each pan is a fixed body at its starting pose: that *is* a rigid weld; it gives the joint's
+//!   base travel within 0.05 mm at about half the cost of the whole step. [`PanHold::WeldJoint`] builds the
 //!   literal weld, a [`FixedJoint`] to a collider-less fixed anchor per pan (not to the floor
 //!   body: the narrow phase looks up the joints between the two bodies of every floor contact
 //!   pair, and N joints on the floor body would make each step O(N²)).
@@ -185,6 +185,9 @@ pub struct FaceBenchConfig {
     /// Hydraulic + PI sub-steps per physics step (1 by default). With `k > 1` the loop is
     /// multi-rate: the cylinder and PI advance `k` times at `physics_dt_s / k` inside each
     /// physics step and the ram gets the mean of their forces (see [`run_face_bench`]).
+    /// Physics at 2 ms with 2 hydraulic sub-steps no longer agrees with the reference
+    /// (straightness ~1.5 mm instead of 0.3 mm: the stick–slip of the bases against the
+    /// cylinder's stiffness needs the 1 ms coupling), so the default stays single-rate.
     pub hydraulic_substeps: u32,
     /// Rapier parameters; their `dt` is replaced by `physics_dt_s`.
     pub integration_parameters: IntegrationParameters,

@@ -45,8 +45,10 @@ pub struct FaceBenchReport {
     pub max_base_x_drift_mm: f64,
     /// Largest deviation of the final base centres from their least-squares line, mm.
     pub straightness_mm: f64,
-    /// Rapier substeps (solver iterations) per step.
+    /// Rapier substeps (its `num_solver_iterations`) per step.
     pub solver_iterations: usize,
+    /// Gauss–Seidel sweeps per rapier substep.
+    pub pgs_iterations: usize,
     /// Where the base friction coefficients came from.
     pub friction_source: FrictionSource,
 }
@@ -114,6 +116,7 @@ impl FaceBenchReport {
             max_base_x_drift_mm: x_drift_mm,
             straightness_mm: base_straightness_m(end, x_shift_m) * MM_PER_M,
             solver_iterations: cfg.integration_parameters.num_solver_iterations,
+            pgs_iterations: cfg.integration_parameters.num_internal_pgs_iterations,
             friction_source,
         }
     }
@@ -142,7 +145,7 @@ pub fn straightness_m(points: &[(f64, f64)]) -> f64 {
 pub fn format_human(report: &FaceBenchReport) -> String {
     let r = report;
     format!(
-        "face bench: N = {n}, variant {variant}, mode {mode}, {sim:.3} s simulated, dt = {dt_ms} ms ({subs} hydraulic sub-steps), {iters} solver iterations\n\
+        "face bench: N = {n}, variant {variant}, mode {mode}, {sim:.3} s simulated, dt = {dt_ms} ms, hydraulics every {hyd_ms} ms, rapier {iters} substep(s) x {pgs} PGS sweep(s)\n\
          speed:    {sps:.0} steps/s, {wall_per:.3} wall s per simulated s ({wall:.3} s wall, {phys:.3} s in the physics step = {phys_per:.3} s per simulated s)\n\
          bases:    mean travel {base:.3} mm (min {bmin:.3}, max {bmax:.3}), straightness {straight:.3} mm, max x drift {xd:.3} mm\n\
          pans:     mean travel {pan:.3} mm",
@@ -151,8 +154,9 @@ pub fn format_human(report: &FaceBenchReport) -> String {
         mode = r.mode.as_str(),
         sim = r.sim_seconds,
         dt_ms = r.dt_seconds * 1000.0,
-        subs = r.hydraulic_substeps,
+        hyd_ms = r.dt_seconds * 1000.0 / f64::from(r.hydraulic_substeps.max(1)),
         iters = r.solver_iterations,
+        pgs = r.pgs_iterations,
         sps = r.steps_per_second,
         wall_per = r.wall_per_sim_second,
         wall = r.wall_seconds,
