@@ -3,13 +3,14 @@
 //! Subsystems: [`hydraulics`] (valve-controlled cylinder plant), [`load`] (friction and
 //! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
-//! [`metrics`], [`paper`] (the reproduction of the seed paper's results) and [`twin`]
+//! [`metrics`], [`bench`] (the engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results) and [`twin`]
 //! (URDF supports and conveyor pans in rapier3d).
 
 // Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
 #![allow(clippy::needless_range_loop)]
 
 pub mod app;
+pub mod bench;
 pub mod control;
 pub mod face;
 pub mod hydraulics;
