@@ -2,7 +2,8 @@
 //!
 //! Subsystems: [`hydraulics`] (valve-controlled cylinder plant), [`load`] (friction and
 //! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
-//! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
+//! output-feedback controller), [`scenario`] (TOML scenarios), [`backend`] (what the loop
+//! drives: the standalone plant or a rig over Modbus TCP), [`sim`] (the run loop),
 //! [`metrics`], [`paper`] (the reproduction of the seed paper's results) and [`twin`]
 //! (URDF supports and conveyor pans in rapier3d).
 
@@ -10,6 +11,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod app;
+pub mod backend;
 pub mod control;
 pub mod hydraulics;
 pub mod load;

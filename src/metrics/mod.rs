@@ -85,13 +85,13 @@ pub fn compute(rec: &Recording, scenario: &str, controller: &str) -> RunMetrics 
                 .velocity_est_m_s
                 .iter()
                 .zip(&c.velocity_m_s)
-                .filter(|(e, _)| !e.is_nan())
+                .filter(|(e, v)| !e.is_nan() && !v.is_nan())
                 .map(|(e, v)| (e - v) * 1e3));
             let nnc = rms(c
                 .disturbance_est_m_s3
                 .iter()
                 .zip(&c.disturbance_m_s3)
-                .filter(|(e, _)| !e.is_nan())
+                .filter(|(e, d)| !e.is_nan() && !d.is_nan())
                 .map(|(e, d)| e - d));
             let lim = rec.command_limit_v * (1.0 - 1e-9);
             CylinderMetrics {

@@ -1,4 +1,5 @@
-//! The recorded time series of a run (the "record" phase) and its CSV form.
+//! The recorded time series of a run (the "record" phase) and its CSV form. Live sinks (a
+//! viewer, a streaming log) observe each sample as it is recorded through [`SampleSink`].
 
 use std::io::Write;
 use std::path::Path;
@@ -136,4 +137,20 @@ impl Recording {
     pub(crate) fn trace_mut(&mut self, i: usize) -> &mut CylinderTrace {
         &mut self.cylinders[i]
     }
+}
+
+/// Something that watches a run sample by sample (a live viewer, a streaming logger). The loop
+/// calls [`SampleSink::sample`] after the record phase of every sample; the whole
+/// [`Recording`] is still returned at the end.
+pub trait SampleSink {
+    /// Sample `k` has just been appended to `rec`.
+    fn sample(&mut self, rec: &Recording, k: usize);
+}
+
+/// The sink that ignores everything.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoSink;
+
+impl SampleSink for NoSink {
+    fn sample(&mut self, _rec: &Recording, _k: usize) {}
 }

@@ -1,0 +1,210 @@
+//! Pacing the loop: a simulated clock (no waiting: simulated time is k·T) and a real-time
+//! clock on the monotonic clock ([`std::time::Instant`]) for hardware, which records each
+//! cycle's timing.
+//!
+//! Real-time schedule: deadline_k = t_0 + k·T (absolute, so errors never accumulate). The clock
+//! sleeps until `spin_s` before the deadline and spins the rest. Per cycle it records
+//! - period_s(k) = wake_k − wake_(k−1) and jitter_s(k) = period_s(k) − T (signed) [s];
+//! - lateness_s(k) = wake_k − deadline_k [s];
+//! - latency_s(k) = write_done_k − read_start_k, the read → write latency [s];
+//! - missed(k): the cycle's write finished after deadline_(k+1), or it woke a period late.
+
+use std::time::{Duration, Instant};
+
+/// One cycle's timing (see the module doc for the definitions).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CycleTiming {
+    /// Wake time since the loop started [s].
+    pub wake_s: f64,
+    /// Time since the previous wake [s] (T for the first cycle).
+    pub period_s: f64,
+    /// period_s − T [s].
+    pub jitter_s: f64,
+    /// Wake time − deadline [s].
+    pub lateness_s: f64,
+    /// Read start → write done [s]; NaN when nothing was written.
+    pub latency_s: f64,
+    /// The cycle overran its deadline.
+    pub missed: bool,
+}
+
+/// The timing channels of a real-time run, one entry per cycle.
+#[derive(Debug, Clone, Default)]
+pub struct LoopTiming {
+    /// Nominal period T [s].
+    pub nominal_period_s: f64,
+    /// Per-cycle values.
+    pub cycles: Vec<CycleTiming>,
+}
+
+/// Percentile summary of one timing channel [s].
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct TimingSummary {
+    /// Median.
+    pub p50_s: f64,
+    /// 99th percentile.
+    pub p99_s: f64,
+    /// Maximum.
+    pub max_s: f64,
+}
+
+impl TimingSummary {
+    /// p50 / p99 / max of `values` (NaN skipped); zeros when empty.
+    pub fn of(values: impl Iterator<Item = f64>) -> Self {
+        let mut v: Vec<f64> = values.filter(|x| !x.is_nan()).collect();
+        if v.is_empty() {
+            return Self::default();
+        }
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        Self {
+            p50_s: at(0.5),
+            p99_s: at(0.99),
+            max_s: v[v.len() - 1],
+        }
+    }
+}
+
+impl LoopTiming {
+    /// |jitter| summary, skipping the first cycle (it has no previous wake).
+    pub fn jitter_summary(&self) -> TimingSummary {
+        TimingSummary::of(self.cycles.iter().skip(1).map(|c| c.jitter_s.abs()))
+    }
+
+    /// Read → write latency summary.
+    pub fn latency_summary(&self) -> TimingSummary {
+        TimingSummary::of(self.cycles.iter().map(|c| c.latency_s))
+    }
+
+    /// Number of missed deadlines.
+    pub fn missed(&self) -> usize {
+        self.cycles.iter().filter(|c| c.missed).count()
+    }
+
+    /// Write `loop_timing.csv`: `cycle, wake_s, period_s, jitter_s, lateness_s, latency_s,
+    /// missed_deadline` (0/1); a latency of a cycle that wrote nothing is an empty field.
+    pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
+        use std::io::Write;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(
+            w,
+            "cycle,wake_s,period_s,jitter_s,lateness_s,latency_s,missed_deadline"
+        )?;
+        for (k, c) in self.cycles.iter().enumerate() {
+            write!(
+                w,
+                "{k},{:.9},{:.9},{:.9},{:.9},",
+                c.wake_s, c.period_s, c.jitter_s, c.lateness_s
+            )?;
+            if !c.latency_s.is_nan() {
+                write!(w, "{:.9}", c.latency_s)?;
+            }
+            writeln!(w, ",{}", u8::from(c.missed))?;
+        }
+        w.flush()
+    }
+}
+
+/// How the loop waits for its next sample.
+pub trait Pacer {
+    /// Wait for sample `k` (t = k·T); returns the time since the loop started [s].
+    fn wait_for(&mut self, k: usize) -> f64;
+    /// Time since the loop started, now [s].
+    fn now_s(&self) -> f64;
+    /// Record the cycle that woke at `wake_s`: read started at `read_start_s`, write finished
+    /// at `write_done_s` (`None`: nothing written).
+    fn end_cycle(&mut self, k: usize, wake_s: f64, read_start_s: f64, write_done_s: Option<f64>);
+    /// The timing recorded so far (`None` for simulated time).
+    fn timing(&self) -> Option<&LoopTiming>;
+}
+
+/// Simulated time: sample k is at k·T, no waiting, nothing recorded.
+#[derive(Debug, Clone, Copy)]
+pub struct SimulatedClock {
+    /// T [s].
+    pub period_s: f64,
+}
+
+impl Pacer for SimulatedClock {
+    fn wait_for(&mut self, k: usize) -> f64 {
+        k as f64 * self.period_s
+    }
+    fn now_s(&self) -> f64 {
+        0.0
+    }
+    fn end_cycle(&mut self, _: usize, _: f64, _: f64, _: Option<f64>) {}
+    fn timing(&self) -> Option<&LoopTiming> {
+        None
+    }
+}
+
+/// Fixed-rate pacing on the monotonic clock.
+#[derive(Debug, Clone)]
+pub struct RealTimeClock {
+    start: Instant,
+    period_s: f64,
+    spin_s: f64,
+    last_wake_s: Option<f64>,
+    timing: LoopTiming,
+}
+
+impl RealTimeClock {
+    /// Start the clock now with period `period_s` [s]; spin (busy-wait) the last `spin_s` [s]
+    /// before each deadline for a tighter wake-up (0 = sleep only).
+    pub fn start(period_s: f64, spin_s: f64) -> Self {
+        Self {
+            start: Instant::now(),
+            period_s,
+            spin_s: spin_s.max(0.0),
+            last_wake_s: None,
+            timing: LoopTiming {
+                nominal_period_s: period_s,
+                cycles: Vec::new(),
+            },
+        }
+    }
+
+    /// The recorded timing, taken out of the clock.
+    pub fn into_timing(self) -> LoopTiming {
+        self.timing
+    }
+}
+
+impl Pacer for RealTimeClock {
+    fn wait_for(&mut self, k: usize) -> f64 {
+        let deadline = k as f64 * self.period_s;
+        let sleep_until = deadline - self.spin_s;
+        let now = self.now_s();
+        if sleep_until > now {
+            std::thread::sleep(Duration::from_secs_f64(sleep_until - now));
+        }
+        while self.now_s() < deadline {
+            std::hint::spin_loop();
+        }
+        self.now_s()
+    }
+
+    fn now_s(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    fn end_cycle(&mut self, k: usize, wake_s: f64, read_start_s: f64, write_done_s: Option<f64>) {
+        let t = self.period_s;
+        let deadline = k as f64 * t;
+        let period_s = self.last_wake_s.map_or(t, |w| wake_s - w);
+        self.last_wake_s = Some(wake_s);
+        let done = write_done_s.unwrap_or_else(|| self.now_s());
+        self.timing.cycles.push(CycleTiming {
+            wake_s,
+            period_s,
+            jitter_s: period_s - t,
+            lateness_s: wake_s - deadline,
+            latency_s: write_done_s.map_or(f64::NAN, |w| w - read_start_s),
+            missed: done > deadline + t || wake_s - deadline > t,
+        });
+    }
+
+    fn timing(&self) -> Option<&LoopTiming> {
+        Some(&self.timing)
+    }
+}

@@ -1,0 +1,306 @@
+//! Over loopback Modbus TCP, the ROC driving the emulator reproduces the in-process run of the
+//! same scenario within the quantisation and latency tolerances, and every injected fault ends
+//! with the valves at 0 V, the outputs disarmed and the log complete up to the fault.
+//!
+//! Tolerances:
+//! - lockstep (one plant step per client cycle, no latency): the readings are the same 16-bit
+//!   counts as the in-process run's quantised sensor (0.3 m / 65535 = 4.6 µm per count); what
+//!   differs is the 16-bit quantisation of the valve command (0.3 mV per count), which perturbs
+//!   the plant by far less than a count. Bound: 3 counts (13.7 µm) at every sample.
+//! - free-running in real time: the command written in a cycle acts from the emulator's next
+//!   step, one period after the sample it answers — the in-process run with one sample of
+//!   computation delay — give or take a cycle when a wake-up lands on a step boundary. Bound:
+//!   0.5 mm at every sample against that run (the motion is 200 mm; the d = 0 / d = 1 runs differ
+//!   by the printed amount).
+//!
+//! Request loops are bounded: each run has a fixed number of samples, every request a timeout.
+
+use facetwin::backend::app::{
+    self, drive_rig, drive_rig_with, in_process_reference, write_rig_logs,
+};
+use facetwin::backend::modbus::{ChannelMap, Clocking, Emulator, EmulatorConfig, Fault};
+use facetwin::backend::{SimulatedClock, TripReason};
+use facetwin::scenario::{NoiseKind, Scenario};
+use facetwin::sim::Recording;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Duration;
+
+/// Real-time tests must not share the CPU with each other.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn map() -> ChannelMap {
+    let mut m = ChannelMap::load(&app::rig_dir().join("paper-rig.toml")).expect("shipped map");
+    // CI shares its cores: a slow reply is a scheduling hiccup there, not a fault.
+    m.read_timeout_s = 0.05;
+    m
+}
+
+fn scenario() -> Scenario {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+    let mut s = Scenario::load(&dir.join("paper-rig.toml")).expect("paper-rig scenario");
+    s.sensor.noise = NoiseKind::None;
+    s.sensor.noise_amplitude_m = 0.0;
+    s
+}
+
+fn emulator(map: &ChannelMap, s: &Scenario, clocking: Clocking, faults: Vec<Fault>) -> Emulator {
+    Emulator::start(EmulatorConfig {
+        map: map.clone(),
+        scenario: s.clone(),
+        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
+        clocking,
+        latency_s: 0.0,
+        faults,
+    })
+    .expect("emulator starts on loopback")
+}
+
+fn max_diff_m(a: &Recording, b: &Recording) -> f64 {
+    let n = a.len().min(b.len());
+    let mut d: f64 = 0.0;
+    for (ca, cb) in a.cylinders.iter().zip(&b.cylinders) {
+        for k in 0..n {
+            d = d.max((ca.measured_m[k] - cb.measured_m[k]).abs());
+        }
+    }
+    d
+}
+
+fn final_position_m(r: &Recording, i: usize) -> f64 {
+    *r.cylinders[i].measured_m.last().expect("samples")
+}
+
+#[test]
+fn lockstep_modbus_run_matches_in_process_run_within_three_counts() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (m, s) = (map(), scenario());
+    let reference = in_process_reference(&m, &s);
+    let emu = emulator(&m, &s, Clocking::Lockstep, Vec::new());
+    let mut clock = SimulatedClock {
+        period_s: m.period_s,
+    };
+    let out = drive_rig_with(&m, &s, emu.addr(), true, None, &mut clock).expect("connects");
+    emu.stop();
+    assert!(out.trip.is_none(), "unexpected trip: {:?}", out.trip);
+    assert_eq!(out.recording.len(), reference.len());
+    let d = max_diff_m(&out.recording, &reference);
+    let q = m.position_step_m(0);
+    println!(
+        "lockstep: max |Δy| = {:.3} µm = {:.2} counts",
+        d * 1e6,
+        d / q
+    );
+    assert!(d <= 3.0 * q, "max |Δy| = {d} m > 3 counts");
+    // The run did the move: 0.05 m → 0.25 m.
+    for i in 0..2 {
+        assert!((final_position_m(&out.recording, i) - 0.25).abs() < 1e-3);
+    }
+}
+
+#[test]
+fn free_running_modbus_run_matches_one_sample_delayed_in_process_run() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (m, s) = (map(), scenario());
+    let mut delayed = s.clone();
+    delayed.computation_delay_samples = 1;
+    let reference = in_process_reference(&m, &delayed);
+    let undelayed = in_process_reference(&m, &s);
+    let emu = emulator(&m, &s, Clocking::FreeRunning, Vec::new());
+    let run = drive_rig(&m, &s, emu.addr(), true, None).expect("connects");
+    emu.stop();
+    assert!(
+        run.outcome.trip.is_none(),
+        "unexpected trip: {:?}",
+        run.outcome.trip
+    );
+    let d = max_diff_m(&run.outcome.recording, &reference);
+    let d01 = max_diff_m(&undelayed, &reference);
+    let t = app::TimingReport::of(&run.timing);
+    println!(
+        "free-running: max |Δy| vs d=1: {:.1} µm (d=0 vs d=1: {:.1} µm)\n{}",
+        d * 1e6,
+        d01 * 1e6,
+        t.to_text()
+    );
+    assert!(d <= 0.5e-3, "max |Δy| = {d} m > 0.5 mm");
+    assert_eq!(run.timing.cycles.len(), run.outcome.recording.len());
+}
+
+struct FaultRun {
+    trip: TripReason,
+    at_s: f64,
+    rec: Recording,
+    emu_after: facetwin::backend::modbus::EmulatorSnapshot,
+    out: tempfile::TempDir,
+}
+
+fn run_with_fault(spec: &str, clocking: Clocking) -> FaultRun {
+    let (m, s) = (map(), scenario());
+    let fault: Fault = spec.parse().expect("fault spec");
+    let emu = emulator(&m, &s, clocking, vec![fault]);
+    let run = match clocking {
+        Clocking::FreeRunning => drive_rig(&m, &s, emu.addr(), true, None).expect("connects"),
+        Clocking::Lockstep => {
+            let mut clock = SimulatedClock {
+                period_s: m.period_s,
+            };
+            let outcome =
+                drive_rig_with(&m, &s, emu.addr(), true, None, &mut clock).expect("connects");
+            app::RigRun {
+                outcome,
+                timing: Default::default(),
+            }
+        }
+    };
+    // Longer than the device's output timeout (50 ms).
+    std::thread::sleep(Duration::from_millis(150));
+    let emu_after = emu.snapshot();
+    emu.stop();
+    let out = tempfile::tempdir().expect("tempdir");
+    write_rig_logs(out.path(), &run, &s, true).expect("logs written");
+    let (k, at_s, trip) = run
+        .outcome
+        .trip
+        .clone()
+        .unwrap_or_else(|| panic!("{spec}: no trip"));
+    assert_eq!(
+        run.outcome.recording.len(),
+        k,
+        "{spec}: samples before the trip are all recorded"
+    );
+    FaultRun {
+        trip,
+        at_s,
+        rec: run.outcome.recording,
+        emu_after,
+        out,
+    }
+}
+
+fn assert_safe_and_logged(r: &FaultRun, fault_at_s: f64, spec: &str) {
+    assert!(
+        r.emu_after.output_v.iter().all(|&u| u == 0.0),
+        "{spec}: valves not at 0 V: {:?}",
+        r.emu_after.output_v
+    );
+    // The log runs up to the fault (within the detection time) and no further.
+    let last = *r.rec.time_s.last().expect("samples before the fault");
+    assert!(
+        last >= fault_at_s - 0.05,
+        "{spec}: log ends at {last} s, fault at {fault_at_s} s"
+    );
+    assert!(
+        r.at_s <= fault_at_s + 0.3,
+        "{spec}: tripped late at {} s",
+        r.at_s
+    );
+    let csv = std::fs::read_to_string(r.out.path().join("timeseries.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), r.rec.len() + 1, "{spec}: csv complete");
+    let trip = std::fs::read_to_string(r.out.path().join("trip.json")).expect("trip.json");
+    assert!(trip.contains("\"message\""), "{trip}");
+    assert!(r.out.path().join("loop_timing.csv").is_file());
+}
+
+#[test]
+fn dropped_replies_trip_on_read_timeout_and_the_device_goes_safe() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let r = run_with_fault("drop@2.0", Clocking::Lockstep);
+    assert!(
+        matches!(r.trip, TripReason::ReadFailed(ref m) if m.contains("no reply")),
+        "{:?}",
+        r.trip
+    );
+    assert_safe_and_logged(&r, 2.0, "drop");
+}
+
+#[test]
+fn delayed_replies_trip_and_the_safe_write_lands() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let r = run_with_fault("delay@2.0:0.2", Clocking::Lockstep);
+    assert!(matches!(r.trip, TripReason::ReadFailed(_)), "{:?}", r.trip);
+    assert!(r.emu_after.valve_registers_v.iter().all(|&u| u == 0.0));
+    assert!(!r.emu_after.enabled, "enable coil left on");
+    assert_safe_and_logged(&r, 2.0, "delay");
+}
+
+#[test]
+fn frozen_sensor_trips_while_the_valve_is_driven() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let r = run_with_fault("freeze@3.0:1", Clocking::Lockstep);
+    assert!(
+        matches!(r.trip, TripReason::Frozen { cylinder: 1, .. }),
+        "{:?}",
+        r.trip
+    );
+    assert!(r.emu_after.valve_registers_v.iter().all(|&u| u == 0.0));
+    assert!(!r.emu_after.enabled);
+    assert_safe_and_logged(&r, 3.0, "freeze");
+}
+
+#[test]
+fn disconnect_trips_and_the_device_watchdog_zeroes_the_valves() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let r = run_with_fault("disconnect@1.5", Clocking::FreeRunning);
+    assert!(matches!(r.trip, TripReason::ReadFailed(_)), "{:?}", r.trip);
+    assert!(r.emu_after.disconnected);
+    assert_safe_and_logged(&r, 1.5, "disconnect");
+}
+
+#[test]
+fn estop_and_interrupt_trip_with_the_valves_safe() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (m, s) = (map(), scenario());
+    let emu = emulator(&m, &s, Clocking::Lockstep, Vec::new());
+    emu.set_estop(true);
+    let mut clock = SimulatedClock {
+        period_s: m.period_s,
+    };
+    let out = drive_rig_with(&m, &s, emu.addr(), true, None, &mut clock).expect("connects");
+    assert!(
+        matches!(out.trip, Some((0, _, TripReason::EStop))),
+        "{:?}",
+        out.trip
+    );
+    let snap = emu.snapshot();
+    assert!(snap.valve_registers_v.iter().all(|&u| u == 0.0) && !snap.enabled);
+    emu.stop();
+
+    let emu = emulator(&m, &s, Clocking::Lockstep, Vec::new());
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let mut clock = SimulatedClock {
+        period_s: m.period_s,
+    };
+    let out = drive_rig_with(&m, &s, emu.addr(), true, Some(flag), &mut clock).expect("connects");
+    assert!(
+        matches!(out.trip, Some((0, _, TripReason::Interrupted))),
+        "{:?}",
+        out.trip
+    );
+    assert!(!emu.snapshot().enabled);
+    emu.stop();
+}
+
+#[test]
+fn unarmed_run_reads_but_never_writes() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (m, mut s) = (map(), scenario());
+    s.duration_s = 0.5;
+    let emu = emulator(&m, &s, Clocking::FreeRunning, Vec::new());
+    let run = drive_rig(&m, &s, emu.addr(), false, None).expect("connects");
+    let snap = emu.snapshot();
+    emu.stop();
+    assert!(run.outcome.trip.is_none(), "{:?}", run.outcome.trip);
+    assert_eq!(run.outcome.recording.len(), 101);
+    assert!(!snap.enabled);
+    // Only the final disarm wrote the valves (0 V); the rods never moved.
+    assert!(snap.valve_registers_v.iter().all(|&u| u == 0.0));
+    for p in &snap.positions_m {
+        assert!((p - 0.05).abs() < 1e-4, "rod moved to {p}");
+    }
+    assert!(run.outcome.recording.cylinders[0]
+        .command_v
+        .iter()
+        .all(|&u| u == 0.0));
+}
