@@ -3,15 +3,16 @@
 //! with the valves at 0 V, the outputs disarmed and the log complete up to the fault.
 //!
 //! Tolerances:
-//! - lockstep (one plant step per client cycle, no latency): the readings are the same 16-bit
-//!   counts as the in-process run's quantised sensor (0.3 m / 65535 = 4.6 µm per count); what
-//!   differs is the 16-bit quantisation of the valve command (0.3 mV per count), which perturbs
-//!   the plant by far less than a count. Bound: 3 counts (13.7 µm) at every sample.
-//! - free-running in real time: the command written in a cycle acts from the emulator's next
-//!   step, one period after the sample it answers — the in-process run with one sample of
-//!   computation delay — give or take a cycle when a wake-up lands on a step boundary. Bound:
-//!   0.5 mm at every sample against that run (the motion is 200 mm; the d = 0 / d = 1 runs differ
-//!   by the printed amount).
+//! - lockstep (one plant step per client cycle, no latency): the in-process run sees the plant
+//!   through the same map conversions (16-bit positions: 0.3 m / 65535 = 4.6 µm per count;
+//!   16-bit valve outputs: 0.3 mV per count) and the same command limits, so both read the
+//!   same counts; only floating-point evaluation order could split them. Bound: 3 counts
+//!   (13.7 µm) at every sample.
+//! - free-running in real time: a reading is up to one period old and the command acts from
+//!   the moment its write arrives, so the loop runs with a latency between 0 and one cycle.
+//!   Bound at every sample against the zero-latency in-process run: the deviation that one
+//!   whole cycle of latency causes (the in-process run with one sample of computation delay)
+//!   plus 0.5 mm for the odd late cycle of a shared machine (the motion is 200 mm).
 //!
 //! Request loops are bounded: each run has a fixed number of samples, every request a timeout.
 
@@ -32,8 +33,10 @@ static SERIAL: Mutex<()> = Mutex::new(());
 
 fn map() -> ChannelMap {
     let mut m = ChannelMap::load(&app::rig_dir().join("paper-rig.toml")).expect("shipped map");
-    // CI shares its cores: a slow reply is a scheduling hiccup there, not a fault.
+    // CI shares its cores: a slow reply or a late emulator step is a scheduling hiccup there,
+    // not a fault.
     m.read_timeout_s = 0.05;
+    m.stale_cycles = 40;
     m
 }
 
@@ -100,13 +103,13 @@ fn lockstep_modbus_run_matches_in_process_run_within_three_counts() {
 }
 
 #[test]
-fn free_running_modbus_run_matches_one_sample_delayed_in_process_run() {
+fn free_running_modbus_run_stays_within_one_cycle_of_latency_of_the_in_process_run() {
     let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let (m, s) = (map(), scenario());
-    let mut delayed = s.clone();
-    delayed.computation_delay_samples = 1;
-    let reference = in_process_reference(&m, &delayed);
     let undelayed = in_process_reference(&m, &s);
+    let mut late = s.clone();
+    late.computation_delay_samples = 1;
+    let delayed = in_process_reference(&m, &late);
     let emu = emulator(&m, &s, Clocking::FreeRunning, Vec::new());
     let run = drive_rig(&m, &s, emu.addr(), true, None).expect("connects");
     emu.stop();
@@ -115,17 +118,22 @@ fn free_running_modbus_run_matches_one_sample_delayed_in_process_run() {
         "unexpected trip: {:?}",
         run.outcome.trip
     );
-    let d = max_diff_m(&run.outcome.recording, &reference);
-    let d01 = max_diff_m(&undelayed, &reference);
-    let t = app::TimingReport::of(&run.timing);
-    println!(
-        "free-running: max |Δy| vs d=1: {:.1} µm (d=0 vs d=1: {:.1} µm)\n{}",
-        d * 1e6,
-        d01 * 1e6,
-        t.to_text()
-    );
-    assert!(d <= 0.5e-3, "max |Δy| = {d} m > 0.5 mm");
+    assert_eq!(run.outcome.recording.len(), undelayed.len());
     assert_eq!(run.timing.cycles.len(), run.outcome.recording.len());
+    let d = max_diff_m(&run.outcome.recording, &undelayed);
+    let one_cycle = max_diff_m(&delayed, &undelayed);
+    let tol = one_cycle + 0.5e-3;
+    println!(
+        "free-running: max |Δy| = {:.1} µm; one cycle of latency: {:.1} µm; bound {:.1} µm\n{}",
+        d * 1e6,
+        one_cycle * 1e6,
+        tol * 1e6,
+        app::TimingReport::of(&run.timing).to_text()
+    );
+    assert!(d <= tol, "max |Δy| = {d} m > {tol} m");
+    for i in 0..2 {
+        assert!((final_position_m(&run.outcome.recording, i) - 0.25).abs() < 1e-3);
+    }
 }
 
 struct FaultRun {
@@ -297,7 +305,8 @@ fn unarmed_run_reads_but_never_writes() {
     // Only the final disarm wrote the valves (0 V); the rods never moved.
     assert!(snap.valve_registers_v.iter().all(|&u| u == 0.0));
     for p in &snap.positions_m {
-        assert!((p - 0.05).abs() < 1e-4, "rod moved to {p}");
+        // Closed valves: only oil compliance and leakage let the load move the rod.
+        assert!((p - 0.05).abs() < 1e-3, "rod moved to {p}");
     }
     assert!(run.outcome.recording.cylinders[0]
         .command_v

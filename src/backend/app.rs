@@ -4,7 +4,7 @@
 use super::clock::{LoopTiming, RealTimeClock, TimingSummary};
 use super::limits::CommandLimiter;
 use super::modbus::{
-    ChannelMap, Clocking, Emulator, EmulatorConfig, Fault, MapError, ModbusBackend,
+    ChannelMap, Clocking, DaqModel, Emulator, EmulatorConfig, Fault, MapError, ModbusBackend,
 };
 use super::watchdog::{TripReason, Watchdog};
 use super::{Backend, BackendError, Pacer, PlantBackend, SimulatedClock};
@@ -243,12 +243,13 @@ pub fn drive_rig_with(
     ))
 }
 
-/// The in-process run that a rig behind `map` should reproduce: the standalone plant with the
-/// map's position quantisation and the same command limits, in simulated time.
+/// The in-process run that a rig behind `map` should reproduce: the standalone plant seen
+/// through the map's conversions ([`DaqModel`]: 16-bit readings and valve outputs) and behind
+/// the same command limits, in simulated time.
 pub fn in_process_reference(map: &ChannelMap, scenario: &Scenario) -> sim::Recording {
     let mut s = scenario.clone();
-    s.sensor.quantisation_m = map.position_step_m(0);
-    let plant = PlantBackend::from_scenario(&s);
+    s.sensor.quantisation_m = 0.0;
+    let plant = DaqModel::new(PlantBackend::from_scenario(&s), map.clone());
     let mut backend = CommandLimiter::new(plant, map.valve_limits(), map.period_s);
     let mut clock = SimulatedClock {
         period_s: s.control_period_s,

@@ -10,8 +10,8 @@
 //! - y_i ∉ [y_stroke,min, y_stroke,max]: the rod is past its soft stroke limits;
 //! - max(P1,i, P2,i) > P_max,i;
 //! - the device's scan counter has not moved for `stale_cycles` reads (stale values);
-//! - y_i is bit-for-bit unchanged for `frozen_cycles` cycles while |u_i| ≥
-//!   `frozen_min_command_v` (a frozen sensor: a driven valve must move the rod);
+//! - y_i is bit-for-bit unchanged over `frozen_cycles` new conversions (scan counter moved)
+//!   while |u_i| ≥ `frozen_min_command_v` (a frozen sensor: a driven valve must move the rod);
 //! - the e-stop input is active;
 //! - an interrupt (Ctrl-C) was requested.
 
@@ -152,9 +152,10 @@ impl Watchdog {
         if r.estop_active {
             return Err(TripReason::EStop);
         }
-        self.check_heartbeat(r.heartbeat)?;
+        let fresh = self.check_heartbeat(r.heartbeat)?;
         for (i, &y) in r.positions_m.iter().enumerate() {
-            self.check_position(i, y, last_commands_v.get(i).copied().unwrap_or(0.0))?;
+            let u_v = last_commands_v.get(i).copied().unwrap_or(0.0);
+            self.check_position(i, y, u_v, fresh)?;
             if let Some(p) = r.pressures.get(i).copied().flatten() {
                 self.check_pressure(i, p.cap_pa, "cap pressure")?;
                 self.check_pressure(i, p.rod_pa, "rod pressure")?;
@@ -163,23 +164,29 @@ impl Watchdog {
         Ok(())
     }
 
-    fn check_heartbeat(&mut self, hb: Option<u32>) -> Result<(), TripReason> {
-        let Some(hb) = hb else { return Ok(()) };
-        if self.last_heartbeat == Some(hb) {
-            self.stale_count += 1;
-        } else {
-            self.stale_count = 0;
-        }
+    /// Whether this read brought a new conversion (always, without a scan counter).
+    fn check_heartbeat(&mut self, hb: Option<u32>) -> Result<bool, TripReason> {
+        let Some(hb) = hb else { return Ok(true) };
+        let fresh = self.last_heartbeat != Some(hb);
+        self.stale_count = if fresh { 0 } else { self.stale_count + 1 };
         self.last_heartbeat = Some(hb);
         if self.cfg.stale_cycles > 0 && self.stale_count >= self.cfg.stale_cycles {
             return Err(TripReason::Stale {
                 cycles: self.stale_count,
             });
         }
-        Ok(())
+        Ok(fresh)
     }
 
-    fn check_position(&mut self, i: usize, y: f64, u_v: f64) -> Result<(), TripReason> {
+    /// `fresh`: the device made a new conversion since the last read; a repeated value without
+    /// one is a stale-data matter (the scan counter's check), not a frozen sensor.
+    fn check_position(
+        &mut self,
+        i: usize,
+        y: f64,
+        u_v: f64,
+        fresh: bool,
+    ) -> Result<(), TripReason> {
         let cylinder = i + 1;
         if !y.is_finite() {
             return Err(TripReason::NotFinite {
@@ -210,7 +217,11 @@ impl Watchdog {
         let driven = u_v.abs() >= self.cfg.frozen_min_command_v;
         let same = self.last_position_m.get(i).is_some_and(|&p| p == y);
         if let Some(c) = self.frozen_count.get_mut(i) {
-            *c = if same && driven { *c + 1 } else { 0 };
+            if !(same && driven) {
+                *c = 0;
+            } else if fresh {
+                *c += 1;
+            }
             if self.cfg.frozen_cycles > 0 && *c >= self.cfg.frozen_cycles {
                 return Err(TripReason::Frozen {
                     cylinder,

@@ -166,8 +166,9 @@ impl ModbusBackend {
         };
         self.write_words = words;
         result?;
-        for (a, &u) in self.applied_v.iter_mut().zip(commands_v) {
-            *a = u;
+        // What the DAC puts out: the command as the counts written represent it.
+        for ((a, &u), v) in self.applied_v.iter_mut().zip(commands_v).zip(&valves) {
+            *a = v.channel.read_si(&v.channel.encode_si(u, order), order);
         }
         Ok(())
     }
@@ -185,10 +186,13 @@ impl ModbusBackend {
         )
     }
 
+    /// Valves to 0 V, then the enable coil off — the second is tried even when the first
+    /// failed (a late reply still means the device applied the write).
     fn safe_outputs(&mut self) -> Result<(), BackendError> {
         let zeros = vec![0.0; self.map.cylinders()];
-        self.write_valves(&zeros)?;
-        self.write_enable(false)
+        let valves = self.write_valves(&zeros);
+        let enable = self.write_enable(false);
+        valves.and(enable)
     }
 
     fn decode(&self, reg: &Register) -> f64 {

@@ -5,7 +5,9 @@
 //! 1. u_i = the valve register of cylinder i decoded to volts, or 0 V (safe) when the enable
 //!    coil is off or no valve write came within `device_timeout_s` (the DAQ's own output
 //!    watchdog);
-//! 2. the plant integrates over T with u held;
+//! 2. the plant integrates over T with u held — when free-running and a valve write arrived τ
+//!    after the previous step, the old u is held over [0, τ) and the new one over [τ, T), as
+//!    a DAC that updates on the write would;
 //! 3. the sensors are sampled — y_i + noise (the scenario's sensor noise) — and encoded into the
 //!    registers, which quantises them to the map's counts (16-bit for `u16`); pressures
 //!    likewise; the scan counter advances.
@@ -136,6 +138,9 @@ struct State {
     faults: Vec<Fault>,
     last_valve_write: Option<Instant>,
     output_v: Vec<f64>,
+    previous_output_v: Vec<f64>,
+    last_step: Instant,
+    write_offset_s: Option<f64>,
     clocking: Clocking,
     first_read_seen: bool,
     requests: u64,
@@ -211,9 +216,22 @@ impl State {
                 0.0
             };
         }
-        let _ = self.plant.write(&self.output_v);
         let t = self.map.period_s;
-        let _ = self.plant.advance(self.t_s, t);
+        match self.write_offset_s.take() {
+            // The DAC changed part-way through the period: hold the old value until then.
+            Some(tau) if tau > 0.0 && tau < t => {
+                let _ = self.plant.write(&self.previous_output_v);
+                let _ = self.plant.advance(self.t_s, tau);
+                let _ = self.plant.write(&self.output_v);
+                let _ = self.plant.advance(self.t_s + tau, t - tau);
+            }
+            _ => {
+                let _ = self.plant.write(&self.output_v);
+                let _ = self.plant.advance(self.t_s, t);
+            }
+        }
+        self.previous_output_v.clone_from(&self.output_v);
+        self.last_step = Instant::now();
         self.steps += 1;
         self.t_s = self.steps as f64 * t;
         self.heartbeat = self.heartbeat.wrapping_add(1);
@@ -316,7 +334,11 @@ impl State {
             va >= a && va < a + words.len()
         });
         if touches_valve {
-            self.last_valve_write = Some(Instant::now());
+            let now = Instant::now();
+            self.last_valve_write = Some(now);
+            if self.clocking == Clocking::FreeRunning {
+                self.write_offset_s = Some((now - self.last_step).as_secs_f64());
+            }
         }
     }
 }
@@ -421,6 +443,9 @@ impl Emulator {
             faults: cfg.faults.clone(),
             last_valve_write: None,
             output_v: vec![0.0; n],
+            previous_output_v: vec![0.0; n],
+            last_step: Instant::now(),
+            write_offset_s: None,
             clocking: cfg.clocking,
             first_read_seen: false,
             requests: 0,
