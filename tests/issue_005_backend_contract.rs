@@ -19,6 +19,9 @@ fn scenario(name: &str) -> Scenario {
     Scenario::load(&p).expect("shipped scenario")
 }
 
+/// Recognises one trip reason.
+type IsReason = fn(&TripReason) -> bool;
+
 fn cfg(n: usize) -> WatchdogConfig {
     WatchdogConfig {
         position_range_m: vec![(0.0, 0.3); n],
@@ -98,7 +101,7 @@ fn limiter_saturates_and_slews_by_its_formula() {
 fn watchdog_trips_on_each_bad_reading() {
     let mut w = Watchdog::new(cfg(2), None);
     assert_eq!(w.check(&readings(&[0.1, 0.1]), &[0.0, 0.0]), Ok(()));
-    let cases: Vec<(Readings, fn(&TripReason) -> bool)> = vec![
+    let cases: Vec<(Readings, IsReason)> = vec![
         (readings(&[f64::NAN, 0.1]), |t| {
             matches!(t, TripReason::NotFinite { cylinder: 1, .. })
         }),

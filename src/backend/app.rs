@@ -420,9 +420,14 @@ pub struct BenchRigOptions {
 }
 
 /// `facetwin bench rig`: the loop against an in-process free-running emulator over loopback
-/// Modbus TCP, armed; returns its timing.
+/// Modbus TCP, armed; returns its timing. The emulator shares the machine with the loop, so
+/// its own scheduling stalls are not rig faults here: the stale and frozen checks are off and
+/// the reply timeout is 0.5 s (every other check stays on).
 pub fn bench_rig(opts: &BenchRigOptions) -> Result<TimingReport, RigError> {
-    let map = ChannelMap::load(&opts.map)?;
+    let mut map = ChannelMap::load(&opts.map)?;
+    map.stale_cycles = 0;
+    map.frozen_cycles = 0;
+    map.read_timeout_s = map.read_timeout_s.max(0.5);
     let mut scenario = Scenario::load(&opts.scenario)?;
     scenario.duration_s = opts.duration_s;
     let emulator = Emulator::start(EmulatorConfig {

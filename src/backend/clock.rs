@@ -107,6 +107,8 @@ impl LoopTiming {
 
 /// How the loop waits for its next sample.
 pub trait Pacer {
+    /// The loop starts now (sample 0 is due at once).
+    fn start(&mut self) {}
     /// Wait for sample `k` (t = k·T); returns the time since the loop started [s].
     fn wait_for(&mut self, k: usize) -> f64;
     /// Time since the loop started, now [s].
@@ -171,6 +173,12 @@ impl RealTimeClock {
 }
 
 impl Pacer for RealTimeClock {
+    fn start(&mut self) {
+        self.start = Instant::now();
+        self.last_wake_s = None;
+        self.timing.cycles.clear();
+    }
+
     fn wait_for(&mut self, k: usize) -> f64 {
         let deadline = k as f64 * self.period_s;
         let sleep_until = deadline - self.spin_s;

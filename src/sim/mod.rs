@@ -117,6 +117,7 @@ pub fn run_loop(
     let mut rec = Recording::with_capacity(n, samples, settings.command_limit_v);
     let mut trip = None;
 
+    pacer.start();
     for k in 0..samples {
         // wait
         let wake_s = pacer.wait_for(k);
