@@ -38,6 +38,15 @@ pub enum RunOutcome {
     Face(Box<FaceMetrics>),
 }
 
+/// Where the benchmark scene's friction files live: `bench/` in the shared folder beside the
+/// checkout (`FACETWIN_BENCH_DIR` overrides).
+pub fn bench_friction_dir() -> PathBuf {
+    if let Ok(d) = std::env::var("FACETWIN_BENCH_DIR") {
+        return PathBuf::from(d);
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench")
+}
+
 /// The shipped default face scenario.
 pub fn default_face_scenario() -> PathBuf {
     scenarios_dir().join("face-30.toml")
