@@ -31,6 +31,9 @@ const MOVE_SETTLE_S: f64 = 0.5;
 /// A lowering or setting that takes longer than this is abandoned with an event [s].
 const LEG_TIMEOUT_S: f64 = 5.0;
 
+/// Points (y along the face, x towards the coal) [m].
+pub type Line = Vec<(f64, f64)>;
+
 /// How much of a support the solver simulates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Mode {
@@ -292,7 +295,7 @@ impl FaceSim {
     }
 
     /// (y, x) of every base and every pan centre.
-    pub fn lines(&self) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    pub fn lines(&self) -> (Line, Line) {
         let b = &self.face.world.bodies;
         let bases = self
             .face
@@ -689,14 +692,11 @@ impl FaceSim {
                 let p1 = self.legs[i][k].pressures.cap_pa;
                 let u = match self.cycles[i].phase {
                     Phase::Setting if p1 < legs_cfg.set_pressure_pa => legs_cfg.set_command_v,
-                    Phase::Lowering => {
+                    Phase::Lowering
                         if self.cycles[i].legs_at_lowering_m[k] - legs[k].q_m
-                            < legs_cfg.lower_distance_m
-                        {
-                            legs_cfg.lower_command_v
-                        } else {
-                            0.0
-                        }
+                            < legs_cfg.lower_distance_m =>
+                    {
+                        legs_cfg.lower_command_v
                     }
                     _ => 0.0,
                 };
