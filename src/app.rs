@@ -4,6 +4,7 @@
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::paper::{self, CaseResult, PaperError};
+use crate::recording_log::{self, entity_path, LogError, LogTarget, RunLogger};
 use crate::scenario::{ControllerKind, Scenario, ScenarioError};
 use crate::sim;
 use std::path::{Path, PathBuf};
@@ -21,7 +22,13 @@ pub enum AppError {
     /// The paper reproduction failed.
     #[error(transparent)]
     Paper(#[from] PaperError),
+    /// The run log could not be opened or written.
+    #[error(transparent)]
+    Log(#[from] LogError),
 }
+
+/// The rerun application id of everything facetwin logs (the viewer groups recordings by it).
+pub const RERUN_APP_ID: &str = "facetwin";
 
 /// The folder of the shipped scenarios (`assets/scenarios` beside the crate, or next to the
 /// current directory when the binary runs elsewhere).
@@ -33,19 +40,51 @@ pub fn scenarios_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios")
 }
 
-/// `facetwin run <scenario> --out DIR`: simulate on the standalone plant, write
-/// `DIR/timeseries.csv` and `DIR/metrics.json`.
+/// `facetwin run <scenario> --out DIR [--save FILE | --connect [ADDR]]`: simulate on the
+/// standalone plant, write `DIR/timeseries.csv` and `DIR/metrics.json`, and log the run to
+/// `log` when given (see [`recording_log::log_recording`]).
+///
+/// The log target is opened before the run, so a missing viewer fails fast. When the run fails
+/// after that, the error is logged to `/events` and the logger is dropped before the error is
+/// returned: the `.rrd` is complete either way.
 pub fn run_scenario(
     scenario: &Path,
     out: &Path,
     controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
 ) -> Result<RunMetrics, AppError> {
     let mut s = Scenario::load(scenario)?;
     if let Some(kind) = controller {
         s.controller_kind = kind;
     }
-    let rec = sim::simulate(&s);
+    let logger = log.map(|t| RunLogger::new(RERUN_APP_ID, t)).transpose()?;
+    let result = simulate_and_write(&s, out, logger.as_ref());
+    if let Some(logger) = logger {
+        match &result {
+            Ok(_) => {
+                logger.log_text(entity_path::EVENTS, "run finished")?;
+                logger.flush_and_close()?;
+            }
+            Err(e) => {
+                // The run's error is the one reported; failing to also log it changes nothing.
+                let _ = logger.log_text_at_level(entity_path::EVENTS, &e.to_string(), "ERROR");
+                drop(logger); // writes the footer
+            }
+        }
+    }
+    result
+}
+
+fn simulate_and_write(
+    s: &Scenario,
+    out: &Path,
+    logger: Option<&RunLogger>,
+) -> Result<RunMetrics, AppError> {
+    let rec = sim::simulate(s);
     let m = metrics::compute(&rec, &s.name, s.controller_kind.as_str());
+    if let Some(logger) = logger {
+        recording_log::log_recording(logger, &rec, &s.name)?;
+    }
     output::write_run(out, &rec, &m)?;
     Ok(m)
 }

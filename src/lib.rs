@@ -3,8 +3,9 @@
 //! Subsystems: [`hydraulics`] (valve-controlled cylinder plant), [`load`] (friction and
 //! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
-//! [`metrics`], [`paper`] (the reproduction of the seed paper's results) and [`twin`]
-//! (URDF supports and conveyor pans in rapier3d).
+//! [`metrics`], [`paper`] (the reproduction of the seed paper's results), [`twin`]
+//! (URDF supports and conveyor pans in rapier3d) and [`recording_log`] (headless rerun
+//! logging of a run to a `.rrd` file or a live viewer).
 
 // Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -16,6 +17,7 @@ pub mod load;
 pub mod metrics;
 pub mod output;
 pub mod paper;
+pub mod recording_log;
 pub mod reference;
 pub mod scenario;
 pub mod sim;

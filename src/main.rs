@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use facetwin::recording_log::LogTarget;
 use facetwin::scenario::ControllerKind;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,6 +45,13 @@ enum Command {
         /// Use this controller instead of the scenario's.
         #[arg(long, value_enum)]
         controller: Option<ControllerArg>,
+        /// Also log the run to this rerun file (.rrd).
+        #[arg(long, value_name = "FILE", conflicts_with = "connect")]
+        save: Option<PathBuf>,
+        /// Also stream the run to a running rerun viewer (default 127.0.0.1:9876, or
+        /// host:port, or a rerun+http://…/proxy URL).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1)]
+        connect: Option<Option<String>>,
     },
     /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
     Paper {
@@ -70,15 +78,26 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
             out,
             controller,
+            save,
+            connect,
         }) => {
-            let m = facetwin::app::run_scenario(&scenario, &out, controller.map(Into::into))
-                .with_context(|| format!("running {}", scenario.display()))?;
+            let log = save.map(LogTarget::File).or(connect.map(LogTarget::Connect));
+            let m = facetwin::app::run_scenario(
+                &scenario,
+                &out,
+                controller.map(Into::into),
+                log.as_ref(),
+            )
+            .with_context(|| format!("running {}", scenario.display()))?;
             println!("{}", serde_json::to_string_pretty(&m)?);
             eprintln!(
                 "wrote {}/timeseries.csv and {}/metrics.json",
                 out.display(),
                 out.display()
             );
+            if let Some(target) = log {
+                eprintln!("logged the run to {}", target.describe());
+            }
         }
         Some(Command::Paper { out }) => paper(out)?,
         None => paper(PathBuf::from("out/paper"))?,

@@ -48,7 +48,9 @@ impl CylinderTrace {
         }
     }
 
-    fn columns(&self) -> [(&'static str, &Vec<f64>); 11] {
+    /// The channels with their `timeseries.csv` column names (without the `c{i}_` prefix), in
+    /// CSV order.
+    pub fn columns(&self) -> [(&'static str, &Vec<f64>); 11] {
         [
             ("measured_m", &self.measured_m),
             ("position_m", &self.position_m),
