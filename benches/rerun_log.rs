@@ -88,7 +88,10 @@ fn single_calls(c: &mut Criterion) {
             step += 1;
             logger.set_time(step as f64 * 1e-3, step);
             logger
-                .log_transform(&canopy, Pose::from_translation_m([0.0, 0.0, black_box(2.0)]))
+                .log_transform(
+                    &canopy,
+                    Pose::from_translation_m([0.0, 0.0, black_box(2.0)]),
+                )
                 .expect("transform")
         })
     });

@@ -81,7 +81,9 @@ fn run(cli: Cli) -> Result<()> {
             save,
             connect,
         }) => {
-            let log = save.map(LogTarget::File).or(connect.map(LogTarget::Connect));
+            let log = save
+                .map(LogTarget::File)
+                .or(connect.map(LogTarget::Connect));
             let m = facetwin::app::run_scenario(
                 &scenario,
                 &out,

@@ -20,7 +20,10 @@ fn short_scenario(dir: &Path) -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper-sim.toml"),
     )
     .expect("shipped scenario");
-    assert!(text.contains("\nduration_s = 13.0"), "scenario layout changed");
+    assert!(
+        text.contains("\nduration_s = 13.0"),
+        "scenario layout changed"
+    );
     let path = dir.join("short.toml");
     std::fs::write(
         &path,
@@ -63,15 +66,22 @@ fn rrd_check(rrd: &Path, args: &[&str]) -> (bool, String) {
         .stdin(Stdio::null())
         .output()
         .expect("run python3");
-    let text = String::from_utf8_lossy(&out.stdout).into_owned()
-        + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     println!("{text}");
     (out.status.success(), text)
 }
 
 fn assert_all_passed(ok: bool, text: &str) {
-    let last = text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
-    assert!(ok && last.ends_with(" passed, 0 failed"), "rrd check failed:\n{text}");
+    let last = text
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("");
+    assert!(
+        ok && last.ends_with(" passed, 0 failed"),
+        "rrd check failed:\n{text}"
+    );
 }
 
 /// Entities and comparisons every standalone run of the two-cylinder scenario must pass.
@@ -102,7 +112,10 @@ fn standalone_expectations(csv: &Path) -> Vec<String> {
         ("/cylinder/1/command_v", "c1_command_v"),
         ("/cylinder/2/cap_pressure_pa", "c2_cap_pressure_pa"),
         ("/cylinder/1/velocity_est_m_s", "c1_velocity_est_m_s"),
-        ("/cylinder/2/disturbance_est_m_s3", "c2_disturbance_est_m_s3"),
+        (
+            "/cylinder/2/disturbance_est_m_s3",
+            "c2_disturbance_est_m_s3",
+        ),
     ] {
         args.extend(["--compare".to_owned(), format!("{entity}={column}")]);
     }
@@ -310,8 +323,11 @@ fn connecting_without_a_viewer_is_a_clear_error() {
 #[test]
 fn bad_geometry_and_poses_are_errors_naming_the_entity() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let logger = RunLogger::new("facetwin-test", &LogTarget::File(dir.path().join("bad.rrd")))
-        .expect("open");
+    let logger = RunLogger::new(
+        "facetwin-test",
+        &LogTarget::File(dir.path().join("bad.rrd")),
+    )
+    .expect("open");
     let cases: [(&str, Result<(), LogError>); 4] = [
         (
             "/face/support/001/ram_barrel",
@@ -372,7 +388,10 @@ fn entity_paths_follow_the_convention() {
         "/face/support/017/ram/rod_pressure_pa"
     );
     assert_eq!(entity_path::pan(17), "/face/pan/017");
-    assert_eq!(entity_path::support_link(1234, "base"), "/face/support/1234/base");
+    assert_eq!(
+        entity_path::support_link(1234, "base"),
+        "/face/support/1234/base"
+    );
     assert_eq!(
         entity_path::standalone_cylinder(1, "position_m"),
         "/cylinder/1/position_m"
@@ -392,8 +411,8 @@ fn entity_paths_follow_the_convention() {
 #[test]
 fn log_recording_of_an_empty_recording_is_fine() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let logger = RunLogger::new("facetwin-test", &LogTarget::File(dir.path().join("e.rrd")))
-        .expect("open");
+    let logger =
+        RunLogger::new("facetwin-test", &LogTarget::File(dir.path().join("e.rrd"))).expect("open");
     let rec = facetwin::sim::Recording::with_capacity(1, 0, 10.0);
     log_recording(&logger, &rec, "empty").expect("log");
     logger.flush_and_close().expect("close");

@@ -9,6 +9,12 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum LogError {
+    /// The application id is empty.
+    #[error("application id {app_id:?}: must not be empty")]
+    AppId {
+        /// The id given.
+        app_id: String,
+    },
     /// The `.rrd` file could not be created.
     #[error("{path}: cannot create the recording: {source}")]
     Create {

@@ -71,7 +71,10 @@ impl RunLogger {
     /// For [`LogTarget::Connect`] this waits up to [`CONNECT_TIMEOUT`] for the viewer and
     /// fails with [`LogError::Connect`] when none answers.
     pub fn new(app_id: &str, target: &LogTarget) -> Result<Self, LogError> {
-        let builder = rerun::RecordingStreamBuilder::new(app_id);
+        let app = rerun::ApplicationId::try_new(app_id).map_err(|_| LogError::AppId {
+            app_id: app_id.to_owned(),
+        })?;
+        let builder = rerun::RecordingStreamBuilder::new(app);
         let stream = match target {
             LogTarget::File(path) => builder.save(path).map_err(|source| LogError::Create {
                 path: path.clone(),
@@ -79,12 +82,13 @@ impl RunLogger {
             })?,
             LogTarget::Connect(_) => {
                 let url = target.connect_url().unwrap_or_default();
-                let stream = builder
-                    .connect_grpc_opts(url.clone())
-                    .map_err(|source| LogError::Address {
-                        url: url.clone(),
-                        source,
-                    })?;
+                let stream =
+                    builder
+                        .connect_grpc_opts(url.clone())
+                        .map_err(|source| LogError::Address {
+                            url: url.clone(),
+                            source,
+                        })?;
                 Self::await_viewer(&stream, &url)?;
                 stream
             }
@@ -139,7 +143,10 @@ impl RunLogger {
             return Err(invalid(entity, reason));
         }
         if !body_from_shape.is_valid() {
-            return Err(invalid(entity, format!("body_from_shape {body_from_shape:?} is not a valid pose")));
+            return Err(invalid(
+                entity,
+                format!("body_from_shape {body_from_shape:?} is not a valid pose"),
+            ));
         }
         let colour = rerun::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
         match shape {
@@ -156,10 +163,8 @@ impl RunLogger {
                 half_length_m,
                 axis,
             } => {
-                let along_axis = body_from_shape.then(&Pose::from_parts(
-                    glam::Vec3::ZERO,
-                    axis.from_z(),
-                ));
+                let along_axis = body_from_shape
+                    .then(&Pose::from_parts(glam::Vec3::ZERO, axis.rotation_from_z()));
                 self.log_static(
                     entity,
                     &rerun::Cylinders3D::from_lengths_and_radii([2.0 * half_length_m], [*radius_m])
@@ -176,7 +181,7 @@ impl RunLogger {
                 entity,
                 &rerun::Mesh3D::new(Shape::mesh_vertices_in_body_m(vertices_m, &body_from_shape))
                     .with_triangle_indices(triangles.iter().copied())
-                    .with_albedo_factor(colour),
+                    .with_albedo_factor(*colour),
             ),
         }
     }
@@ -190,7 +195,10 @@ impl RunLogger {
     /// Log a body's pose at the current time; `entity`'s geometry (and its children's) follows.
     pub fn log_transform(&self, entity: &str, world_from_body: Pose) -> Result<(), LogError> {
         if !world_from_body.is_valid() {
-            return Err(invalid(entity, format!("world_from_body {world_from_body:?} is not a valid pose")));
+            return Err(invalid(
+                entity,
+                format!("world_from_body {world_from_body:?} is not a valid pose"),
+            ));
         }
         self.log(
             entity,
@@ -253,7 +261,10 @@ impl RunLogger {
         translations_m: &[[f32; 3]],
     ) -> Result<(), LogError> {
         if times_s.len() != translations_m.len() || steps.len() != translations_m.len() {
-            return Err(invalid(entity, "translation series, times and steps differ in length".to_owned()));
+            return Err(invalid(
+                entity,
+                "translation series, times and steps differ in length".to_owned(),
+            ));
         }
         let columns = rerun::Transform3D::update_fields()
             .with_many_translation(translations_m.iter().copied())
@@ -272,7 +283,8 @@ impl RunLogger {
         steps: &[i64],
         columns: impl IntoIterator<Item = rerun::SerializedComponentColumn>,
     ) -> Result<(), LogError> {
-        let sim_time = rerun::TimeColumn::new_duration_secs(SIM_TIME_TIMELINE, times_s.iter().copied());
+        let sim_time =
+            rerun::TimeColumn::new_duration_secs(SIM_TIME_TIMELINE, times_s.iter().copied());
         let step = rerun::TimeColumn::new_sequence(STEP_TIMELINE, steps.iter().copied());
         self.stream
             .send_columns(entity, [sim_time, step], columns)
@@ -284,9 +296,17 @@ impl RunLogger {
 
     /// Log a polyline at the current time (the face line, a head-to-tail line) in world
     /// coordinates [m], drawn in `rgba`.
-    pub fn log_line_strip(&self, entity: &str, points_m: &[[f32; 3]], rgba: [u8; 4]) -> Result<(), LogError> {
+    pub fn log_line_strip(
+        &self,
+        entity: &str,
+        points_m: &[[f32; 3]],
+        rgba: [u8; 4],
+    ) -> Result<(), LogError> {
         if points_m.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(invalid(entity, "line strip has a non-finite point".to_owned()));
+            return Err(invalid(
+                entity,
+                "line strip has a non-finite point".to_owned(),
+            ));
         }
         let colour = rerun::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
         self.log(
@@ -324,10 +344,12 @@ impl RunLogger {
     }
 
     fn log(&self, entity: &str, data: &impl rerun::AsComponents) -> Result<(), LogError> {
-        self.stream.log(entity, data).map_err(|source| LogError::Log {
-            entity: entity.to_owned(),
-            source,
-        })
+        self.stream
+            .log(entity, data)
+            .map_err(|source| LogError::Log {
+                entity: entity.to_owned(),
+                source,
+            })
     }
 
     fn log_static(&self, entity: &str, data: &impl rerun::AsComponents) -> Result<(), LogError> {

@@ -16,7 +16,7 @@ pub enum Axis {
 
 impl Axis {
     /// Rotation taking rerun's cylinder axis (+z) onto this axis.
-    pub(crate) fn from_z(self) -> Quat {
+    pub(crate) fn rotation_from_z(self) -> Quat {
         match self {
             Axis::X => Quat::from_rotation_arc(Vec3::Z, Vec3::X),
             Axis::Y => Quat::from_rotation_arc(Vec3::Z, Vec3::Y),
@@ -73,7 +73,10 @@ impl Shape {
                 triangles,
             } => {
                 let n = vertices_m.len() as u64;
-                if let Some(t) = triangles.iter().find(|t| t.iter().any(|&i| u64::from(i) >= n)) {
+                if let Some(t) = triangles
+                    .iter()
+                    .find(|t| t.iter().any(|&i| u64::from(i) >= n))
+                {
                     Some(format!("mesh triangle {t:?} indexes past {n} vertices"))
                 } else if vertices_m.iter().flatten().any(|v| !v.is_finite()) {
                     Some("mesh has a non-finite vertex".to_owned())
@@ -85,7 +88,10 @@ impl Shape {
     }
 
     /// The mesh's vertices moved into the body frame (rerun's `Mesh3D` has no per-instance pose).
-    pub(crate) fn mesh_vertices_in_body_m(vertices_m: &[[f32; 3]], body_from_shape: &Pose) -> Vec<[f32; 3]> {
+    pub(crate) fn mesh_vertices_in_body_m(
+        vertices_m: &[[f32; 3]],
+        body_from_shape: &Pose,
+    ) -> Vec<[f32; 3]> {
         let r = body_from_shape.rotation().normalize();
         let t = Vec3::from_array(body_from_shape.translation_m);
         vertices_m

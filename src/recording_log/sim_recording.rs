@@ -36,7 +36,13 @@ pub fn log_recording(logger: &RunLogger, rec: &Recording, name: &str) -> Result<
             rec.len()
         ),
     )?;
-    log_finite(logger, STANDALONE_REFERENCE_M, &rec.time_s, &steps, &rec.reference_m)?;
+    log_finite(
+        logger,
+        STANDALONE_REFERENCE_M,
+        &rec.time_s,
+        &steps,
+        &rec.reference_m,
+    )?;
     for (i, trace) in rec.cylinders.iter().enumerate() {
         let number = i + 1;
         let y_m = i as f32 * SCHEMATIC_PITCH_M;
@@ -102,7 +108,9 @@ fn log_finite(
     if values.iter().all(|v| v.is_finite()) {
         return logger.log_scalar_series(entity, times_s, steps, values);
     }
-    let kept: Vec<usize> = (0..values.len()).filter(|&k| values[k].is_finite()).collect();
+    let kept: Vec<usize> = (0..values.len())
+        .filter(|&k| values[k].is_finite())
+        .collect();
     if kept.is_empty() {
         return Ok(());
     }
