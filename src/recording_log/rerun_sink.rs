@@ -200,12 +200,13 @@ impl RunLogger {
                 format!("world_from_body {world_from_body:?} is not a valid pose"),
             ));
         }
+        // Only translation and quaternion: `from_translation_rotation` also clears the six
+        // other transform fields in every row, about twice the cost; bodies never set those.
         self.log(
             entity,
-            &rerun::Transform3D::from_translation_rotation(
-                world_from_body.translation_m,
-                world_from_body.rerun_quaternion(),
-            ),
+            &rerun::Transform3D::update_fields()
+                .with_translation(world_from_body.translation_m)
+                .with_quaternion(world_from_body.rerun_quaternion()),
         )
     }
 
