@@ -37,6 +37,14 @@
 //! `sim_time` (duration, seconds of simulated time) and `step` (sequence, control or physics
 //! step). Set both with [`RunLogger::set_time`] before each step's logs.
 //!
+//! # Cost
+//! `benches/rerun_log.rs` (file sink, release, a shared 2-core machine): one `log_transform`
+//! ≈ 7 µs, one `log_scalar` ≈ 4 µs on the calling thread; a face step of 50 supports (150
+//! transforms + 252 scalars) ≈ 3 ms, and ≈ 170 k rows/s sustained including encoding, writing
+//! and the footer. That is slower than the physics: log every n-th step (e.g. at 50–100 Hz of
+//! simulated time), not every 1 kHz step. A whole series sent at once
+//! ([`RunLogger::log_scalar_series`]) goes at ≈ 2.6 M samples/s.
+//!
 //! # Entity paths
 //! World frame: right-handed, z up (as the URDF models), logged as `ViewCoordinates` at `/`.
 //! No transform is logged on `/face`, `/face/support/NNN` or `/face/pan`, so each body's
