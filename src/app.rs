@@ -1,10 +1,12 @@
 //! The commands behind the binary: each takes parsed arguments and does the work, so the binary
 //! only parses (and everything here is testable).
 
+use crate::face::rerun_log::RerunObserver;
 use crate::face::{run_face, CsvObserver, FaceMetrics, FaceRunError, FaceScenario, FaceSim};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::paper::{self, CaseResult, PaperError};
+use crate::recording_log::{self, entity_path, LogError, LogTarget, RunLogger};
 use crate::scenario::{ControllerKind, Scenario, ScenarioError};
 use crate::sim;
 use std::path::{Path, PathBuf};
@@ -28,6 +30,9 @@ pub enum AppError {
     /// The face model could not be built.
     #[error(transparent)]
     Model(#[from] crate::twin::TwinError),
+    /// The run log could not be opened or written.
+    #[error(transparent)]
+    Log(#[from] LogError),
 }
 
 /// What `facetwin run` ran.
@@ -65,34 +70,47 @@ pub fn run_any(
     scenario: &Path,
     out: &Path,
     controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
 ) -> Result<RunOutcome, AppError> {
     if is_face_scenario(scenario) {
         Ok(RunOutcome::Face(Box::new(run_face_scenario(
-            scenario, out, controller,
+            scenario, out, controller, log,
         )?)))
     } else {
         Ok(RunOutcome::Cylinders(run_scenario(
-            scenario, out, controller,
+            scenario, out, controller, log,
         )?))
     }
 }
 
 /// Run a face scenario headless: `DIR/metrics.json`, `DIR/face_timeseries.csv`,
-/// `DIR/cycles.csv`.
+/// `DIR/cycles.csv`, and the rerun log to `log` when given (see [`crate::face::rerun_log`]).
+/// A run that fails part-way still closes both with everything up to the failure.
 pub fn run_face_scenario(
     scenario: &Path,
     out: &Path,
     controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
 ) -> Result<FaceMetrics, AppError> {
     let mut cfg = FaceScenario::load(scenario)?;
     if let Some(kind) = controller {
         cfg.rams.controller_kind = kind;
     }
+    let logger = log.map(|t| RunLogger::new(RERUN_APP_ID, t)).transpose()?;
     let mut sim = FaceSim::new(cfg)?;
     let mut csv = CsvObserver::new(out)?;
-    run_face(&mut sim, &mut [&mut csv])?;
+    match logger {
+        Some(logger) => {
+            let mut rrd = RerunObserver::new(logger);
+            run_face(&mut sim, &mut [&mut csv, &mut rrd])?;
+        }
+        None => run_face(&mut sim, &mut [&mut csv])?,
+    }
     Ok(sim.metrics())
 }
+
+/// The rerun application id of everything facetwin logs (the viewer groups recordings by it).
+pub const RERUN_APP_ID: &str = "facetwin";
 
 /// The folder of the shipped scenarios (`assets/scenarios` beside the crate, or next to the
 /// current directory when the binary runs elsewhere).
@@ -104,19 +122,51 @@ pub fn scenarios_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios")
 }
 
-/// `facetwin run <scenario> --out DIR`: simulate on the standalone plant, write
-/// `DIR/timeseries.csv` and `DIR/metrics.json`.
+/// `facetwin run <scenario> --out DIR [--save FILE | --connect [ADDR]]`: simulate on the
+/// standalone plant, write `DIR/timeseries.csv` and `DIR/metrics.json`, and log the run to
+/// `log` when given (see [`recording_log::log_recording`]).
+///
+/// The log target is opened before the run, so a missing viewer fails fast. When the run fails
+/// after that, the error is logged to `/events` and the logger is dropped before the error is
+/// returned: the `.rrd` is complete either way.
 pub fn run_scenario(
     scenario: &Path,
     out: &Path,
     controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
 ) -> Result<RunMetrics, AppError> {
     let mut s = Scenario::load(scenario)?;
     if let Some(kind) = controller {
         s.controller_kind = kind;
     }
-    let rec = sim::simulate(&s);
+    let logger = log.map(|t| RunLogger::new(RERUN_APP_ID, t)).transpose()?;
+    let result = simulate_and_write(&s, out, logger.as_ref());
+    if let Some(logger) = logger {
+        match &result {
+            Ok(_) => {
+                logger.log_text(entity_path::EVENTS, "run finished")?;
+                logger.flush_and_close()?;
+            }
+            Err(e) => {
+                // The run's error is the one reported; failing to also log it changes nothing.
+                let _ = logger.log_text_at_level(entity_path::EVENTS, &e.to_string(), "ERROR");
+                drop(logger); // writes the footer
+            }
+        }
+    }
+    result
+}
+
+fn simulate_and_write(
+    s: &Scenario,
+    out: &Path,
+    logger: Option<&RunLogger>,
+) -> Result<RunMetrics, AppError> {
+    let rec = sim::simulate(s);
     let m = metrics::compute(&rec, &s.name, s.controller_kind.as_str());
+    if let Some(logger) = logger {
+        recording_log::log_recording(logger, &rec, &s.name)?;
+    }
     output::write_run(out, &rec, &m)?;
     Ok(m)
 }

@@ -20,6 +20,7 @@ pub mod load;
 pub mod metrics;
 pub mod output;
 pub mod paper;
+pub mod recording_log;
 pub mod reference;
 pub mod scenario;
 pub mod sim;

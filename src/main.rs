@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use facetwin::backend::app as rig;
 use facetwin::backend::modbus::Fault;
+use facetwin::recording_log::LogTarget;
 use facetwin::scenario::ControllerKind;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -51,6 +52,14 @@ enum Command {
         /// Use this controller instead of the scenario's.
         #[arg(long, value_enum)]
         controller: Option<ControllerArg>,
+        /// Also log the run to this rerun file (.rrd). A face run with neither --save nor
+        /// --connect saves DIR/run.rrd.
+        #[arg(long, value_name = "FILE", conflicts_with = "connect")]
+        save: Option<PathBuf>,
+        /// Also stream the run to a running rerun viewer (default 127.0.0.1:9876, or
+        /// host:port, or a rerun+http://…/proxy URL).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1)]
+        connect: Option<Option<String>>,
     },
     /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
     Paper {
@@ -173,7 +182,14 @@ fn run(cli: Cli) -> Result<()> {
             out,
             headless: _,
             controller,
-        }) => run_scenario(scenario, out, controller.map(Into::into))?,
+            save,
+            connect,
+        }) => {
+            let log = save
+                .map(LogTarget::File)
+                .or(connect.map(LogTarget::Connect));
+            run_scenario(scenario, out, controller.map(Into::into), log)?
+        }
         Some(Command::Paper { out }) => paper(out)?,
         Some(Command::RigEmulator {
             map,
@@ -254,7 +270,7 @@ fn run(cli: Cli) -> Result<()> {
                     json,
                 },
         }) => bench_face(supports, &variant, &mode, seconds, friction_dir, json)?,
-        None => run_scenario(None, PathBuf::from("out/run"), None)?,
+        None => run_scenario(None, PathBuf::from("out/run"), None, None)?,
     }
     Ok(())
 }
@@ -270,10 +286,16 @@ fn run_scenario(
     scenario: Option<PathBuf>,
     out: PathBuf,
     controller: Option<ControllerKind>,
+    log: Option<LogTarget>,
 ) -> Result<()> {
     let scenario = scenario.unwrap_or_else(facetwin::app::default_face_scenario);
-    let outcome = facetwin::app::run_any(&scenario, &out, controller)
+    let face = facetwin::app::is_face_scenario(&scenario);
+    let log = log.or_else(|| face.then(|| LogTarget::File(out.join("run.rrd"))));
+    let outcome = facetwin::app::run_any(&scenario, &out, controller, log.as_ref())
         .with_context(|| format!("running {}", scenario.display()))?;
+    if let Some(target) = &log {
+        eprintln!("logged the run to {}", target.describe());
+    }
     match outcome {
         facetwin::app::RunOutcome::Cylinders(m) => {
             println!("{}", serde_json::to_string_pretty(&m)?)

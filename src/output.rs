@@ -17,6 +17,12 @@ pub enum OutputError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The run log could not be written.
+    #[error("run log: {message}")]
+    Log {
+        /// What went wrong.
+        message: String,
+    },
     /// A plot could not be drawn.
     #[error("{path}: cannot draw the plot: {message}")]
     Plot {

@@ -6,6 +6,7 @@ pub mod config;
 pub mod cycle;
 pub mod output;
 pub mod report;
+pub mod rerun_log;
 pub mod run;
 pub mod straightness;
 pub mod world;

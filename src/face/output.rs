@@ -44,7 +44,7 @@ impl CsvObserver {
 }
 
 /// Phase as a small integer for CSV: 0 set, 1 setting, 2 lowering, 3 pulling, 4 pushing.
-fn phase_code(p: super::cycle::Phase) -> u8 {
+pub(crate) fn phase_code(p: super::cycle::Phase) -> u8 {
     use super::cycle::Phase::*;
     match p {
         Set => 0,
