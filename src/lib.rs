@@ -4,7 +4,8 @@
 //! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`sim`] (the run loop),
 //! [`metrics`], [`paper`] (the reproduction of the seed paper's results) and [`twin`]
-//! (URDF supports and conveyor pans in rapier3d).
+//! (URDF supports and conveyor pans in rapier3d); [`render`] draws a face in a
+//! window or offscreen.
 
 // Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -17,6 +18,7 @@ pub mod metrics;
 pub mod output;
 pub mod paper;
 pub mod reference;
+pub mod render;
 pub mod scenario;
 pub mod sim;
 pub mod twin;

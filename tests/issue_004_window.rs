@@ -1,0 +1,108 @@
+//! The viewer opens a real window (Xvfb in CI), renders frames, applies scripted
+//! camera moves, pause, selection and a controller switch, and exits 0 on `quit`.
+
+use std::io::Read;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SCRIPT: &str = "\
+wait 5
+orbit 80 -20
+zoom 1
+pan 20 0
+select 5
+key C
+key V
+pause
+step
+play
+key A
+wait 30
+key H
+quit
+";
+
+#[test]
+fn scripted_window_session_applies_actions_and_quits_cleanly() {
+    let has_display = ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()));
+    if !has_display {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide a display (Xvfb) for the window test"
+        );
+        eprintln!("skipped: no DISPLAY");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let script = dir.path().join("session.txt");
+    std::fs::write(&script, SCRIPT).expect("write script");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .args([
+            "view",
+            "--demo-supports",
+            "12",
+            "--size",
+            "800x500",
+            "--script",
+        ])
+        .arg(&script)
+        .arg("--headless-out")
+        .arg(dir.path().join("fallback.png"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start facetwin view");
+    let deadline = Instant::now() + Duration::from_secs(180);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("viewer did not quit within 180 s");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut out = String::new();
+    let mut err = String::new();
+    child
+        .stdout
+        .take()
+        .expect("stdout")
+        .read_to_string(&mut out)
+        .expect("read stdout");
+    child
+        .stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut err)
+        .expect("read stderr");
+    assert!(
+        status.success(),
+        "exit {status}\nstdout:\n{out}\nstderr:\n{err}"
+    );
+    assert!(
+        !err.contains("rendering headless"),
+        "fell back to headless:\n{err}"
+    );
+    for expected in [
+        "orbit 80 -20 -> orbit:",
+        "select 5 -> selected support 5",
+        "key C -> support 5 controller pi -> roc",
+        "key V -> colour by tracking error",
+        "pause -> paused",
+        "key A -> advance started",
+        "quit -> quit",
+    ] {
+        assert!(out.contains(expected), "missing '{expected}' in:\n{out}");
+    }
+    let frames: u64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("frames: "))
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no frame count in:\n{out}"));
+    assert!(frames > 40, "only {frames} frames");
+    assert!(out.contains("selected Some(5)"), "selection lost:\n{out}");
+}
