@@ -85,13 +85,19 @@ fn demo_face_snapshot_shows_supports_in_place_and_colour() {
         "canopy colour past the last support: {beyond:?}"
     );
 
-    // Leg cylinders (red) and steel (grey) appear too.
-    let red = img
+    // The grey ground (lit, with its grid) fills what the supports leave.
+    let grey = img
         .pixels
         .chunks(4)
-        .filter(|p| p[0] > 90 && p[1] < 50 && p[2] < 50)
+        .filter(|p| {
+            let (r, g, b) = (i32::from(p[0]), i32::from(p[1]), i32::from(p[2]));
+            (40..200).contains(&r) && (r - g).abs() < 12 && (g - b).abs() < 15
+        })
         .count();
-    assert!(red > 50, "no red leg pixels ({red})");
+    assert!(
+        grey > (SIZE.0 * SIZE.1 / 20) as usize,
+        "little grey ground ({grey} px)"
+    );
 }
 
 #[test]

@@ -44,10 +44,10 @@ impl CameraSpec {
     pub fn overview(n_supports: usize, pitch_m: f32) -> Self {
         let length_m = n_supports.saturating_sub(1) as f32 * pitch_m;
         let target = glam::Vec3::new(0.5, length_m / 2.0, 0.6);
-        // From behind the supports (goaf side), raised, a little towards the first support;
+        // From behind the supports (goaf side), raised, a little towards the first support,
         // far enough that the whole face fits a 16:9 frame.
-        let dir = glam::Vec3::new(-0.8, -0.35, 0.55).normalize();
-        let eye = target + dir * (0.8 * length_m).max(12.0);
+        let dir = glam::Vec3::new(-0.8, -0.12, 0.6).normalize();
+        let eye = target + dir * (0.85 * length_m).max(12.0);
         Self {
             eye_m: eye.to_array(),
             target_m: target.to_array(),
