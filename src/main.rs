@@ -87,6 +87,9 @@ enum Command {
         /// Where the headless fallback writes its picture.
         #[arg(long, default_value = "out/view.png")]
         headless_out: PathBuf,
+        /// At most this many MSAA samples (default: 4 where supported).
+        #[arg(long)]
+        msaa: Option<u32>,
     },
     /// Benchmarks.
     Bench {
@@ -108,6 +111,9 @@ enum BenchWhat {
         /// Frame size, WIDTHxHEIGHT px.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
+        /// At most this many MSAA samples (default: 4 where supported).
+        #[arg(long)]
+        msaa: Option<u32>,
     },
 }
 
@@ -173,18 +179,21 @@ fn run(cli: Cli) -> Result<()> {
             size,
             camera,
             headless_out,
-        }) => view(demo_supports, script, size, camera, headless_out)?,
+            msaa,
+        }) => view(demo_supports, script, size, camera, headless_out, msaa)?,
         Some(Command::Bench {
             what:
                 BenchWhat::Render {
                     supports,
                     frames,
                     size,
+                    msaa,
                 },
         }) => {
             let camera = CameraSpec::overview(supports, SUPPORT_PITCH_M);
-            let times = render::bench_render(&mut DemoFace::new(supports), size, frames, camera)
-                .context("render benchmark")?;
+            let times =
+                render::bench_render(&mut DemoFace::new(supports), size, frames, camera, msaa)
+                    .context("render benchmark")?;
             println!(
                 "bench render: {supports} supports at {}x{}: {times}",
                 size.0, size.1
@@ -201,6 +210,7 @@ fn view(
     size: (u32, u32),
     camera: Option<CameraSpec>,
     headless_out: PathBuf,
+    max_msaa_samples: Option<u32>,
 ) -> Result<()> {
     let script = script
         .map(|p| render::read_script(&p))
@@ -210,6 +220,7 @@ fn view(
         size,
         camera,
         script,
+        max_msaa_samples,
         ..Default::default()
     };
     match render::try_open_window(Box::new(DemoFace::new(demo_supports)), opts) {

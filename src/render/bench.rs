@@ -30,6 +30,8 @@ pub struct FrameTimes {
     pub draw_calls: usize,
     /// Instances per frame.
     pub instances: usize,
+    /// MSAA samples.
+    pub samples: u32,
 }
 
 impl FrameTimes {
@@ -43,6 +45,7 @@ impl FrameTimes {
         mut samples_s: Vec<f64>,
         draw_calls: usize,
         instances: usize,
+        samples: u32,
     ) -> Self {
         samples_s.sort_by(f64::total_cmp);
         let n = samples_s.len().max(1);
@@ -60,6 +63,7 @@ impl FrameTimes {
             p95_s: at(0.95),
             draw_calls,
             instances,
+            samples,
         }
     }
 }
@@ -68,9 +72,10 @@ impl std::fmt::Display for FrameTimes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} frames on {}: mean {:.2} ms, p50 {:.2} ms, p95 {:.2} ms, {:.1} fps ({} instances, {} draw calls)",
+            "{} frames on {}, {}x MSAA: mean {:.2} ms, p50 {:.2} ms, p95 {:.2} ms, {:.1} fps ({} instances, {} draw calls)",
             self.frames,
             self.adapter,
+            self.samples,
             self.mean_s * 1e3,
             self.p50_s * 1e3,
             self.p95_s * 1e3,
@@ -81,14 +86,16 @@ impl std::fmt::Display for FrameTimes {
     }
 }
 
-/// Times `frames` offscreen frames of `source` at `size` px seen by `camera`.
+/// Times `frames` offscreen frames of `source` at `size` px seen by `camera`, with at
+/// most `max_samples` MSAA samples (`None`: the renderer's 4).
 pub fn bench_render(
     source: &mut dyn SceneSource,
     size: (u32, u32),
     frames: usize,
     camera: CameraSpec,
+    max_samples: Option<u32>,
 ) -> Result<FrameTimes, RenderError> {
-    let mut offscreen = Offscreen::new(size)?;
+    let mut offscreen = Offscreen::with_samples(size, max_samples)?;
     let camera = OrbitCamera::from_spec(&camera);
     let mut samples = Vec::with_capacity(frames);
     for k in 0..WARMUP_FRAMES + frames {
@@ -105,5 +112,6 @@ pub fn bench_render(
         samples,
         offscreen.renderer.draw_call_count(),
         instances,
+        offscreen.renderer.sample_count(),
     ))
 }

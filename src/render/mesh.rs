@@ -5,7 +5,7 @@ use std::f32::consts::TAU;
 use super::scene::ShapeKind;
 
 /// Segments around a cylinder: smooth enough at face scale, cheap for 300 supports.
-const CYLINDER_SEGMENTS: u32 = 20;
+const CYLINDER_SEGMENTS: u32 = 14;
 
 /// One mesh vertex: position and outward unit normal in the shape's frame.
 #[repr(C)]

@@ -47,8 +47,16 @@ pub struct Offscreen {
 }
 
 impl Offscreen {
-    /// Opens a headless device and targets of `size_px`.
+    /// Opens a headless device and targets of `size_px`, with 4× MSAA where supported.
     pub fn new(size_px: (u32, u32)) -> Result<Self, RenderError> {
+        Self::with_samples(size_px, None)
+    }
+
+    /// As [`Offscreen::new`], with at most `max_samples` MSAA samples (`None`: 4).
+    pub fn with_samples(
+        size_px: (u32, u32),
+        max_samples: Option<u32>,
+    ) -> Result<Self, RenderError> {
         if size_px.0 == 0 || size_px.1 == 0 {
             return Err(RenderError::Invalid(format!(
                 "image size {}x{} must be at least 1x1",
@@ -56,7 +64,8 @@ impl Offscreen {
             )));
         }
         let gpu = Gpu::headless()?;
-        let samples = supported_sample_count(&gpu.adapter, OFFSCREEN_FORMAT);
+        let samples = supported_sample_count(&gpu.adapter, OFFSCREEN_FORMAT)
+            .min(max_samples.unwrap_or(u32::MAX).max(1));
         let renderer = SceneRenderer::init(&gpu.device, OFFSCREEN_FORMAT, samples, size_px);
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),

@@ -583,9 +583,10 @@ impl SceneRenderer {
     pub fn render(&self, encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView) {
         let srgb = self.color_format.is_srgb();
         let clear = CLEAR_RGB.map(|c| f64::from(if srgb { srgb_to_linear(c) } else { c }));
-        let (view, resolve_target) = match &self.targets.msaa_color {
-            Some(msaa) => (msaa, Some(target)),
-            None => (target, None),
+        // With MSAA only the resolved picture is kept: the samples need not be stored.
+        let (view, resolve_target, store) = match &self.targets.msaa_color {
+            Some(msaa) => (msaa, Some(target), wgpu::StoreOp::Discard),
+            None => (target, None, wgpu::StoreOp::Store),
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene pass"),
@@ -600,7 +601,7 @@ impl SceneRenderer {
                         b: clear[2],
                         a: 1.0,
                     }),
-                    store: wgpu::StoreOp::Store,
+                    store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {

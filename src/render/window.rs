@@ -42,6 +42,9 @@ pub struct WindowOptions {
     pub camera: Option<CameraSpec>,
     /// Scripted input, one step per frame; the window closes when the script says `quit`.
     pub script: Option<Vec<ScriptStep>>,
+    /// At most this many MSAA samples (`None`: 4 where supported). A software
+    /// adapter draws 4× MSAA at about a third of its 1× frame rate.
+    pub max_msaa_samples: Option<u32>,
 }
 
 impl Default for WindowOptions {
@@ -51,6 +54,7 @@ impl Default for WindowOptions {
             title: "facetwin".to_string(),
             camera: None,
             script: None,
+            max_msaa_samples: None,
         }
     }
 }
@@ -154,7 +158,8 @@ impl Gfx {
         config.format = format;
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&gpu.device, &config);
-        let samples = supported_sample_count(&gpu.adapter, format);
+        let samples = supported_sample_count(&gpu.adapter, format)
+            .min(opts.max_msaa_samples.unwrap_or(u32::MAX).max(1));
         let scene =
             SceneRenderer::init(&gpu.device, format, samples, (config.width, config.height));
         let ctx = egui::Context::default();
@@ -444,7 +449,8 @@ impl App {
                 self.mouse.dragged = false;
             }
             (MouseButton::Left, ElementState::Released) => {
-                if self.mouse.left_down_at.take().is_some() && !self.mouse.dragged {
+                let was_down = self.mouse.left_down_at.take().is_some();
+                if was_down && !self.mouse.dragged {
                     let p = self.mouse.position;
                     let line = self.act(Action::Click {
                         x_px: p.x as f32,
