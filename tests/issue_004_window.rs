@@ -106,3 +106,31 @@ fn scripted_window_session_applies_actions_and_quits_cleanly() {
     assert!(frames > 40, "only {frames} frames");
     assert!(out.contains("selected Some(5)"), "selection lost:\n{out}");
 }
+
+#[test]
+fn without_a_display_the_viewer_falls_back_to_a_headless_picture() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let png = dir.path().join("fallback.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .args([
+            "view",
+            "--demo-supports",
+            "4",
+            "--size",
+            "320x200",
+            "--headless-out",
+        ])
+        .arg(&png)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run facetwin view");
+    let err = String::from_utf8_lossy(&out.stderr);
+    if err.contains("no graphics adapter") && std::env::var_os("CI").is_none() {
+        eprintln!("skipped: no graphics adapter");
+        return;
+    }
+    assert!(out.status.success(), "exit {}\nstderr:\n{err}", out.status);
+    assert!(err.contains("no display"), "no fallback notice in:\n{err}");
+    assert!(png.exists(), "fallback picture not written");
+}
