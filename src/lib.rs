@@ -5,7 +5,8 @@
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`backend`] (what the loop
 //! drives: the standalone plant or a rig over Modbus TCP), [`sim`] (the run loop),
 //! [`metrics`], [`bench`] (the engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results) and [`twin`]
-//! (URDF supports and conveyor pans in rapier3d).
+//! (URDF supports and conveyor pans in rapier3d); [`render`] draws a face in a window or
+//! offscreen.
 
 // Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
 #![allow(clippy::needless_range_loop)]
@@ -22,6 +23,7 @@ pub mod output;
 pub mod paper;
 pub mod recording_log;
 pub mod reference;
+pub mod render;
 pub mod scenario;
 pub mod sim;
 pub mod twin;
