@@ -43,13 +43,17 @@ pub enum RunOutcome {
     Face(Box<FaceMetrics>),
 }
 
-/// Where the benchmark scene's friction files live: `bench/` in the shared folder beside the
-/// checkout (`FACETWIN_BENCH_DIR` overrides).
+/// Where the benchmark scene's friction draws live: `assets/bench/friction_N{N}.txt`, the same
+/// draws the reference engines used (`FACETWIN_BENCH_DIR` overrides).
 pub fn bench_friction_dir() -> PathBuf {
     if let Ok(d) = std::env::var("FACETWIN_BENCH_DIR") {
         return PathBuf::from(d);
     }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench")
+    let local = PathBuf::from("assets/bench");
+    if local.is_dir() {
+        return local;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bench")
 }
 
 /// The shipped default face scenario.

@@ -122,6 +122,8 @@ enum Command {
     },
     /// Render one frame of a face offscreen to a PNG (no display needed).
     Snapshot {
+        /// Face scenario to simulate up to --at (default: a synthetic demo face).
+        scenario: Option<PathBuf>,
         /// Draw a synthetic face of this many supports.
         #[arg(long, default_value_t = 30)]
         demo_supports: usize,
@@ -182,7 +184,7 @@ enum BenchWhat {
         /// Simulated seconds (default 7 for hyd, 2 for const).
         #[arg(long)]
         seconds: Option<f64>,
-        /// Folder with friction_N{N}.txt (default: the shared benchmark folder beside the checkout).
+        /// Folder with friction_N{N}.txt (default: assets/bench).
         #[arg(long)]
         friction_dir: Option<PathBuf>,
         /// Print only the JSON line.
@@ -342,16 +344,32 @@ fn run(cli: Cli) -> Result<()> {
         }) => bench_face(supports, &variant, &mode, seconds, friction_dir, json)?,
         None => run_scenario(None, PathBuf::from("out/run"), None, None)?,
         Some(Command::Snapshot {
+            scenario,
             demo_supports,
             at,
             out,
             size,
             camera,
         }) => {
-            let camera =
-                camera.unwrap_or_else(|| CameraSpec::overview(demo_supports, SUPPORT_PITCH_M));
-            render::snapshot(&mut DemoFace::new(demo_supports), at, size, camera, &out)
-                .with_context(|| format!("snapshot to {}", out.display()))?;
+            match scenario {
+                Some(path) => {
+                    let cfg = facetwin::face::FaceScenario::load(&path)
+                        .with_context(|| format!("loading {}", path.display()))?;
+                    let n = cfg.supports;
+                    let sim = facetwin::face::FaceSim::new(cfg)
+                        .with_context(|| format!("building {}", path.display()))?;
+                    let mut source = facetwin::face::scene::FaceScene::new(sim);
+                    let camera =
+                        camera.unwrap_or_else(|| facetwin::face::scene::overview_camera(n));
+                    render::snapshot(&mut source, at, size, camera, &out)
+                }
+                None => {
+                    let camera = camera
+                        .unwrap_or_else(|| CameraSpec::overview(demo_supports, SUPPORT_PITCH_M));
+                    render::snapshot(&mut DemoFace::new(demo_supports), at, size, camera, &out)
+                }
+            }
+            .with_context(|| format!("snapshot to {}", out.display()))?;
             eprintln!("wrote {}", out.display());
         }
         Some(Command::View {

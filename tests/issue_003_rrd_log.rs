@@ -417,3 +417,46 @@ fn log_recording_of_an_empty_recording_is_fine() {
     log_recording(&logger, &rec, "empty").expect("log");
     logger.flush_and_close().expect("close");
 }
+
+#[test]
+fn a_face_run_logs_geometry_transforms_and_cylinder_scalars() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/face-30.toml"),
+    )
+    .expect("shipped face")
+    .replace("supports = 30", "supports = 3")
+    .replace("max_duration_s = 400.0", "max_duration_s = 4.0");
+    let scenario = dir.path().join("face3.toml");
+    std::fs::write(&scenario, text).expect("write");
+    let rrd = dir.path().join("face.rrd");
+    let out = dir.path().join("out");
+    app::run_face_scenario(&scenario, &out, None, Some(&LogTarget::File(rrd.clone())))
+        .expect("face run");
+    if !rerun_sdk_available() {
+        return;
+    }
+    let csv = out.join("face_timeseries.csv");
+    let (ok, text) = rrd_check(
+        &rrd,
+        &[
+            "--csv",
+            csv.to_str().expect("utf-8 path"),
+            "--entity",
+            "/face/support/000/base",
+            "--entity",
+            "/face/pan/002/line_pan",
+            "--static",
+            "/face/support/001/canopy/shape0",
+            "--compare",
+            "/face/support/000/ram/stroke_m=s0_ram_stroke_m",
+            "--compare",
+            "/face/support/002/legs/cap_pressure_pa=s2_leg_cap_pa",
+            "--rtol",
+            "1e-5",
+            "--text",
+            "/events",
+        ],
+    );
+    assert_all_passed(ok, &text);
+}

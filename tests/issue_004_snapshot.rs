@@ -118,3 +118,52 @@ fn snapshot_writes_a_png_of_the_requested_size() {
     assert_eq!((info.width, info.height), SIZE);
     assert_eq!(info.color_type, png::ColorType::Rgba);
 }
+
+#[test]
+fn twin_face_snapshot_shows_its_canopies_and_bases() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/face-30.toml"),
+    )
+    .expect("shipped face")
+    .replace("supports = 30", "supports = 6");
+    let cfg = facetwin::face::FaceScenario::from_toml(&text, std::path::Path::new("f6.toml"))
+        .expect("face scenario");
+    let sim = facetwin::face::FaceSim::new(cfg).expect("face builds");
+    let mut source = facetwin::face::scene::FaceScene::new(sim);
+    let image = match render_image(
+        &mut source,
+        0.2,
+        SIZE,
+        facetwin::face::scene::overview_camera(6),
+    ) {
+        Ok(img) => img,
+        Err(RenderError::NoAdapter(why)) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipped: no GPU adapter ({why})");
+            return;
+        }
+        Err(e) => panic!("{e}"),
+    };
+    let pixels: Vec<[u8; 4]> = image
+        .pixels
+        .chunks(4)
+        .map(|p| [p[0], p[1], p[2], p[3]])
+        .collect();
+    let yellow = pixels.iter().filter(|&&p| is_canopy_yellow(p)).count();
+    let share = yellow as f64 / pixels.len() as f64;
+    assert!(
+        share > 0.02,
+        "canopy yellow covers only {:.2}% of the picture",
+        share * 100.0
+    );
+    // the face is centred: the middle column band holds canopy pixels, the far left and right do not
+    let (w, h) = (SIZE.0 as usize, SIZE.1 as usize);
+    let column_has_yellow = |x: usize| (0..h).any(|y| is_canopy_yellow(pixels[y * w + x]));
+    assert!(
+        column_has_yellow(w / 2),
+        "no canopy in the middle of the picture"
+    );
+    assert!(
+        !column_has_yellow(2) && !column_has_yellow(w - 3),
+        "canopies at the picture's edges"
+    );
+}

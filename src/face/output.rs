@@ -22,7 +22,7 @@ pub trait FaceObserver {
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
 }
 
-/// CSV files in a folder.
+/// CSV files in a folder; rows at the start, every `log_every_steps` and at the end.
 pub struct CsvObserver {
     dir: PathBuf,
     series: Option<std::io::BufWriter<std::fs::File>>,
@@ -78,7 +78,7 @@ impl FaceObserver for CsvObserver {
         }
         writeln!(w, "{header}").map_err(OutputError::io(&path))?;
         self.series = Some(w);
-        Ok(())
+        self.log(sim)
     }
 
     fn log(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
@@ -94,7 +94,7 @@ impl FaceObserver for CsvObserver {
         for i in 0..sim.cfg.supports {
             let s = sim.sample(i);
             line.push_str(&format!(
-                ",{},{:.6},{:.6e},{:.4},{:.4e},{:.4e},{:.4e},{:.6},{:.6}",
+                ",{},{:.9},{:.9e},{:.6},{:.9e},{:.9e},{:.9e},{:.9},{:.9}",
                 phase_code(s.phase),
                 s.ram_stroke_m,
                 s.ram_error_m,
@@ -111,6 +111,9 @@ impl FaceObserver for CsvObserver {
 
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
         let path = self.path();
+        if ends_between_logs(sim) {
+            self.log(sim)?;
+        }
         if let Some(w) = self.series.as_mut() {
             w.flush().map_err(OutputError::io(&path))?;
         }
@@ -144,6 +147,12 @@ impl FaceObserver for CsvObserver {
         w.flush().map_err(OutputError::io(&cycles))?;
         crate::output::write_json(&self.dir.join("metrics.json"), &sim.metrics())
     }
+}
+
+/// Whether the run's last step was not a logged one: observers then log it once more, so every
+/// record holds the same instants (the start, every `log_every_steps`, the end).
+pub(crate) fn ends_between_logs(sim: &FaceSim) -> bool {
+    sim.steps() % sim.cfg.log_every_steps as u64 != 0
 }
 
 /// Why a face run stopped early.

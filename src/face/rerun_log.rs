@@ -221,7 +221,11 @@ impl FaceObserver for RerunObserver {
     }
 
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
-        let step = self.log_step(sim);
+        let step = if super::output::ends_between_logs(sim) {
+            self.log_step(sim)
+        } else {
+            Ok(())
+        };
         if let Some(log) = self.logger.as_ref() {
             let m = sim.metrics();
             let text = if m.stable {

@@ -155,6 +155,7 @@ pub struct FaceSim {
     done: bool,
     gripped: Vec<bool>,
     slipping: Vec<bool>,
+    controller_kinds: Vec<crate::scenario::ControllerKind>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -241,9 +242,33 @@ impl FaceSim {
             done: false,
             gripped: vec![false; n],
             slipping: vec![false; n],
+            controller_kinds: vec![cfg.rams.controller_kind; n],
             face,
             cfg,
         })
+    }
+
+    /// The controller driving support `i`'s ram.
+    pub fn controller_kind(&self, i: usize) -> crate::scenario::ControllerKind {
+        self.controller_kinds[i]
+    }
+
+    /// Switch support `i`'s ram to a new controller of `kind` (takes effect at its next move;
+    /// a move in progress continues from the measured stroke).
+    pub fn set_controller(&mut self, i: usize, kind: crate::scenario::ControllerKind) {
+        if i >= self.cfg.supports {
+            return;
+        }
+        let mut c = self.cfg.rams.build_controller(kind);
+        let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+        c.reset(q);
+        self.controllers[i] = c;
+        self.controller_kinds[i] = kind;
+        self.events.push(format!(
+            "{:.3} s: support {i} switched to {}",
+            self.time_s(),
+            kind.as_str()
+        ));
     }
 
     /// Simulated time [s].

@@ -393,13 +393,16 @@ impl Scenario {
     /// One controller per cylinder, of the scenario's kind.
     pub fn build_controllers(&self) -> Vec<Box<dyn Controller>> {
         (0..self.cylinders)
-            .map(|_| -> Box<dyn Controller> {
-                match self.controller_kind {
-                    ControllerKind::Pi => Box::new(PiController::new(self.pi_config())),
-                    ControllerKind::Roc => Box::new(RocController::new(self.roc_config())),
-                }
-            })
+            .map(|_| self.build_controller(self.controller_kind))
             .collect()
+    }
+
+    /// One controller of `kind` with this scenario's settings.
+    pub fn build_controller(&self, kind: ControllerKind) -> Box<dyn Controller> {
+        match kind {
+            ControllerKind::Pi => Box::new(PiController::new(self.pi_config())),
+            ControllerKind::Roc => Box::new(RocController::new(self.roc_config())),
+        }
     }
 }
 

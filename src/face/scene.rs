@@ -1,0 +1,199 @@
+//! The face twin as a [`SceneSource`] for the renderer: every collider of every support and pan
+//! becomes an instance of one mesh prototype per URDF collision solid (the supports share their
+//! prototypes, so a 300-support face is a handful of instanced draws), plus the conveyor and
+//! support lines.
+
+use super::run::FaceSim;
+use crate::render::{Instance, Line, RenderScene, SceneSource, Shape, ShapeKind, SupportInfo};
+use crate::scenario::ControllerKind;
+use glam::{Mat4, Quat};
+use rapier3d::prelude::*;
+
+/// A running face that the renderer can draw and steer.
+pub struct FaceScene {
+    sim: FaceSim,
+    /// (support body index in `all`, collider index on that body) → prototype.
+    prototypes: Vec<(usize, usize, usize)>,
+    /// Each prototype's pose in its body's frame (cylinders turned from rapier's y to z).
+    body_from_shape: Vec<Mat4>,
+    scene: RenderScene,
+}
+
+fn colour(link: &str) -> [f32; 4] {
+    if link.starts_with("pan/") {
+        [0.30, 0.32, 0.36, 1.0]
+    } else if link.starts_with("leg") {
+        [0.80, 0.25, 0.20, 1.0]
+    } else if link.starts_with("ram") || link == "push_bar" {
+        [0.25, 0.45, 0.80, 1.0]
+    } else if link == "canopy" || link == "caving_shield" {
+        [0.92, 0.72, 0.16, 1.0]
+    } else {
+        [0.58, 0.58, 0.60, 1.0]
+    }
+}
+
+fn mat(p: &Pose) -> Mat4 {
+    Mat4::from_rotation_translation(p.rotation, p.translation)
+}
+
+impl FaceScene {
+    /// Wrap a built face.
+    pub fn new(sim: FaceSim) -> Self {
+        let mut shapes = Vec::new();
+        let mut prototypes = Vec::new();
+        let mut body_from_shape = Vec::new();
+        // support 0 stands for all: the same URDFs
+        let s0 = &sim.face.supports[0];
+        let world = &sim.face.world;
+        for (b, (h, name)) in s0.all.iter().zip(&s0.names).enumerate() {
+            for (k, ch) in world.bodies[*h].colliders().iter().enumerate() {
+                let c = &world.colliders[*ch];
+                let Some(rel) = c.position_wrt_parent() else {
+                    continue;
+                };
+                let (kind, turn) = if let Some(cu) = c.shape().as_cuboid() {
+                    (
+                        ShapeKind::Box {
+                            half_extents_m: cu.half_extents.to_array(),
+                        },
+                        Quat::IDENTITY,
+                    )
+                } else if let Some(cy) = c.shape().as_cylinder() {
+                    (
+                        ShapeKind::Cylinder {
+                            radius_m: cy.radius,
+                            half_length_m: cy.half_height,
+                        },
+                        Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+                    )
+                } else {
+                    continue;
+                };
+                prototypes.push((b, k, shapes.len()));
+                body_from_shape.push(mat(rel) * Mat4::from_quat(turn));
+                shapes.push(Shape {
+                    kind,
+                    rgba: colour(name),
+                });
+            }
+        }
+        let mut me = Self {
+            sim,
+            prototypes,
+            body_from_shape,
+            scene: RenderScene {
+                shapes,
+                ground_extent_m: 0.0,
+                ..Default::default()
+            },
+        };
+        me.rebuild();
+        me
+    }
+
+    /// The face.
+    pub fn sim(&self) -> &FaceSim {
+        &self.sim
+    }
+
+    fn rebuild(&mut self) {
+        let world = &self.sim.face.world;
+        let n = self.sim.cfg.supports;
+        self.scene.instances.clear();
+        for (i, s) in self.sim.face.supports.iter().enumerate() {
+            for (p, &(b, _, shape)) in self.prototypes.iter().enumerate() {
+                let body = &world.bodies[s.all[b]];
+                self.scene.instances.push(Instance {
+                    shape,
+                    world_from_shape: mat(body.position()) * self.body_from_shape[p],
+                    tint: None,
+                    pick_id: i as u32,
+                });
+            }
+        }
+        let (bases, pans) = self.sim.lines();
+        let line = |l: &[(f64, f64)], rgba| Line {
+            points_m: l
+                .iter()
+                .map(|(y, x)| [*x as f32, *y as f32, 0.32])
+                .collect(),
+            rgba,
+        };
+        let ht = |l: &[(f64, f64)], rgba| Line {
+            points_m: [l[0], l[l.len() - 1]]
+                .iter()
+                .map(|(y, x)| [*x as f32, *y as f32, 0.34])
+                .collect(),
+            rgba,
+        };
+        self.scene.lines = vec![
+            line(&pans, [0.2, 0.85, 0.45, 1.0]),
+            ht(&pans, [0.9, 0.9, 0.9, 1.0]),
+            line(&bases, [0.95, 0.55, 0.2, 1.0]),
+        ];
+        self.scene.ground_extent_m = (n as f32 * 1.5 * 0.5 + 10.0).max(20.0);
+    }
+}
+
+/// An overview of an `n`-support face as the twin lays it out (centred on y = 0).
+pub fn overview_camera(n: usize) -> crate::render::CameraSpec {
+    let mut c = crate::render::CameraSpec::overview(n, super::world::PITCH_M as f32);
+    let shift = (n.saturating_sub(1)) as f32 * super::world::PITCH_M as f32 / 2.0;
+    c.eye_m[1] -= shift;
+    c.target_m[1] -= shift;
+    c
+}
+
+impl SceneSource for FaceScene {
+    fn scene(&mut self) -> &RenderScene {
+        self.rebuild();
+        &self.scene
+    }
+
+    fn step(&mut self, dt_s: f64) {
+        let steps = (dt_s / self.sim.cfg.physics_dt_s).round().max(0.0) as usize;
+        for _ in 0..steps {
+            if self.sim.finished() {
+                break;
+            }
+            self.sim.step();
+        }
+    }
+
+    fn sim_time_s(&self) -> f64 {
+        self.sim.time_s()
+    }
+
+    fn support_count(&self) -> usize {
+        self.sim.cfg.supports
+    }
+
+    fn support_info(&self, i: usize) -> Option<SupportInfo> {
+        if i >= self.sim.cfg.supports {
+            return None;
+        }
+        let s = self.sim.sample(i);
+        let (bases, _) = self.sim.lines();
+        let offsets = super::straightness::lsq_offsets_m(&bases);
+        Some(SupportInfo {
+            stroke_m: s.ram_stroke_m,
+            cap_pressure_pa: s.ram_cap_pa,
+            rod_pressure_pa: s.ram_rod_pa,
+            command_v: s.ram_command_v,
+            error_m: s.ram_error_m,
+            straightness_m: offsets[i],
+            controller: self.sim.controller_kind(i),
+        })
+    }
+
+    fn follow_point_m(&self) -> Option<[f32; 3]> {
+        let i = self.sim.cycles.iter().position(|c| c.is_busy())?;
+        let p = self.sim.face.world.bodies[self.sim.face.supports[i].base].translation();
+        Some([p.x, p.y, p.z + 1.0])
+    }
+
+    fn set_controller(&mut self, i: usize, controller: ControllerKind) {
+        self.sim.set_controller(i, controller);
+    }
+}
