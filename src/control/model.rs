@@ -91,8 +91,9 @@ impl NominalModel {
                 regularised_sqrt(ps - p2, lam),
             )
         };
-        let inv_v1 = 1.0 / p.cap_volume_m3(y_m);
-        let inv_v2 = 1.0 / p.rod_volume_m3(y_m);
+        let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
+        let inv_v1v2 = 1.0 / (v1 * v2);
+        let (inv_v1, inv_v2) = (v2 * inv_v1v2, v1 * inv_v1v2);
         let (a1, a2) = (p.piston_area_m2, p.annulus_area_m2);
         let beta_m = p.bulk_modulus_pa / p.mass_kg;
         let g1 = p.valve_gain_m3_per_s_v_sqrt_pa * beta_m * (a1 * r1 * inv_v1 + a2 * r2 * inv_v2);

@@ -78,8 +78,11 @@ pub fn pressure_rates_pa_s(
         p.laminar_pressure_pa,
     );
     let leak = p.leakage_m3_per_s_pa * (pressures.cap_pa - pressures.rod_pa);
-    let dp1 = p.bulk_modulus_pa / p.cap_volume_m3(y_m) * (q1 - p.piston_area_m2 * v_m_s - leak);
-    let dp2 = p.bulk_modulus_pa / p.rod_volume_m3(y_m) * (-q2 + p.annulus_area_m2 * v_m_s + leak);
+    // one division for both chambers: β/V1 = β·V2/(V1·V2), β/V2 = β·V1/(V1·V2)
+    let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
+    let beta_over = p.bulk_modulus_pa / (v1 * v2);
+    let dp1 = beta_over * v2 * (q1 - p.piston_area_m2 * v_m_s - leak);
+    let dp2 = beta_over * v1 * (-q2 + p.annulus_area_m2 * v_m_s + leak);
     (dp1, dp2)
 }
 
