@@ -116,29 +116,12 @@ pub struct FaceWorld {
 /// boxes creep under the soft-contact penetration recovery — see [`crate::bench`] settings),
 /// `solver_iterations` substeps, no CCD (nothing moves fast).
 pub fn integration_parameters(dt_s: f64, solver_iterations: usize) -> IntegrationParameters {
-    let env = |k: &str, d: usize| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
     IntegrationParameters {
         dt: dt_s as f32,
-        friction_in_bias_pass: env("FT_BIAS", 1) == 1,
-        num_solver_iterations: env("FT_ITERS", solver_iterations),
-        num_internal_pgs_iterations: env("FT_PGS", 2),
+        friction_in_bias_pass: true,
+        num_solver_iterations: solver_iterations,
+        num_internal_pgs_iterations: 2,
         max_ccd_substeps: 0,
-        friction_model: if env("FT_COULOMB", 0) == 1 {
-            FrictionModel::Coulomb
-        } else {
-            FrictionModel::Simplified
-        },
-        contact_recycling: env("FT_RECYCLE", 1) == 1,
-        warmstart_joints: env("FT_WARMJ", 0) == 1,
-        contact_softness: SpringCoefficients::new(
-            env("FT_HZ", 30) as f32,
-            env("FT_ZETA", 5) as f32,
-        ),
         ..IntegrationParameters::default()
     }
 }
