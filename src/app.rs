@@ -100,9 +100,9 @@ pub fn run_face_scenario(
     if let Some(kind) = controller {
         cfg.rams.controller_kind = kind;
     }
-    let logger = log.map(|t| RunLogger::new(RERUN_APP_ID, t)).transpose()?;
     let mut sim = FaceSim::new(cfg)?;
     let mut csv = CsvObserver::new(out)?;
+    let logger = open_logger(log)?;
     match logger {
         Some(logger) => {
             let mut rrd = RerunObserver::new(logger);
@@ -143,7 +143,7 @@ pub fn run_scenario(
     if let Some(kind) = controller {
         s.controller_kind = kind;
     }
-    let logger = log.map(|t| RunLogger::new(RERUN_APP_ID, t)).transpose()?;
+    let logger = open_logger(log)?;
     let result = simulate_and_write(&s, out, logger.as_ref());
     if let Some(logger) = logger {
         match &result {
@@ -173,6 +173,16 @@ fn simulate_and_write(
     }
     output::write_run(out, &rec, &m)?;
     Ok(m)
+}
+
+/// Open the run log, creating the folder of a log file first.
+fn open_logger(log: Option<&LogTarget>) -> Result<Option<RunLogger>, AppError> {
+    if let Some(LogTarget::File(path)) = log {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(OutputError::io(dir))?;
+        }
+    }
+    Ok(log.map(|t| RunLogger::new(RERUN_APP_ID, t)).transpose()?)
 }
 
 /// `facetwin paper --out DIR`: the six reproduction cases, plots and `summary.md`.

@@ -429,8 +429,9 @@ fn a_face_run_logs_geometry_transforms_and_cylinder_scalars() {
     .replace("max_duration_s = 400.0", "max_duration_s = 4.0");
     let scenario = dir.path().join("face3.toml");
     std::fs::write(&scenario, text).expect("write");
-    let rrd = dir.path().join("face.rrd");
+    // the recording goes into the output folder, which does not exist yet
     let out = dir.path().join("out");
+    let rrd = out.join("run.rrd");
     app::run_face_scenario(&scenario, &out, None, Some(&LogTarget::File(rrd.clone())))
         .expect("face run");
     if !rerun_sdk_available() {
