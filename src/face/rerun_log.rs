@@ -6,7 +6,7 @@
 //! |---|---|
 //! | `/face/support/017/<link>` | a support link's pose (every logged step it moved) and, static, its collision geometry coloured by part |
 //! | `/face/pan/017/<link>` | the same for its line pan |
-//! | `/face/support/017/ram/stroke_m`, `…/cap_pressure_pa`, `…/rod_pressure_pa`, `…/command_v`, `…/error_m` | the advancing cylinder's scalars |
+//! | `/face/support/017/ram/stroke_m`, `…/cap_pressure_pa`, `…/rod_pressure_pa`, `…/command_v`, `…/error_m` | the advancing cylinder's scalars (logged when one of the support's channels changed) |
 //! | `/face/support/017/legs/cap_pressure_pa`, `/face/support/017/phase` | mean leg pressure; the cycle phase (0 set, 1 setting, 2 lowering, 3 pulling, 4 pushing) |
 //! | `/face/lines/conveyor`, `/face/lines/supports` | the pan and base centre lines |
 //! | `/face/straightness/{conveyor,supports}/{head_tail,lsq}_{max,rms}_mm` | per finished cycle |
@@ -34,6 +34,7 @@ pub struct RerunObserver {
     cycles_logged: usize,
     events_logged: usize,
     last_pose: Vec<[f32; 7]>,
+    last_scalars: Vec<[f64; 7]>,
 }
 
 fn colour(link: &str) -> [u8; 4] {
@@ -71,6 +72,7 @@ impl RerunObserver {
             cycles_logged: 0,
             events_logged: 0,
             last_pose: Vec::new(),
+            last_scalars: Vec::new(),
         }
     }
 
@@ -118,7 +120,8 @@ impl RerunObserver {
         Ok(())
     }
 
-    fn log_step(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
+    /// Log the current state; `last` forces every channel (the run's final row).
+    fn log_step(&mut self, sim: &FaceSim, last: bool) -> Result<(), OutputError> {
         let world = &sim.face.world;
         let mut k = 0;
         let first = self.last_pose.is_empty();
@@ -149,20 +152,37 @@ impl RerunObserver {
                 k += 1;
             }
             let x = sim.sample(i);
-            let p = format!("/face/support/{i:03}");
-            log.log_scalars(&[
-                (&format!("{p}/ram/stroke_m"), x.ram_stroke_m),
-                (&format!("{p}/ram/cap_pressure_pa"), x.ram_cap_pa),
-                (&format!("{p}/ram/rod_pressure_pa"), x.ram_rod_pa),
-                (&format!("{p}/ram/command_v"), x.ram_command_v),
-                (&format!("{p}/ram/error_m"), x.ram_error_m),
-                (&format!("{p}/legs/cap_pressure_pa"), x.leg_cap_pa),
-                (
-                    &format!("{p}/phase"),
-                    f64::from(super::output::phase_code(x.phase)),
-                ),
-            ])
-            .map_err(to_output)?;
+            let values = [
+                x.ram_stroke_m,
+                x.ram_cap_pa,
+                x.ram_rod_pa,
+                x.ram_command_v,
+                x.ram_error_m,
+                x.leg_cap_pa,
+                f64::from(super::output::phase_code(x.phase)),
+            ];
+            // A frozen support's channels do not change: they are logged when they do (and at
+            // the start and the end), which keeps a long face recording small.
+            if self.last_scalars.len() <= i {
+                self.last_scalars.push([f64::NAN; 7]);
+            }
+            if self.last_scalars[i] != values || last {
+                let p = format!("/face/support/{i:03}");
+                let names = [
+                    "ram/stroke_m",
+                    "ram/cap_pressure_pa",
+                    "ram/rod_pressure_pa",
+                    "ram/command_v",
+                    "ram/error_m",
+                    "legs/cap_pressure_pa",
+                    "phase",
+                ];
+                let paths: Vec<String> = names.iter().map(|n| format!("{p}/{n}")).collect();
+                let items: Vec<(&str, f64)> =
+                    paths.iter().map(String::as_str).zip(values).collect();
+                log.log_scalars(&items).map_err(to_output)?;
+                self.last_scalars[i] = values;
+            }
         }
         log.log_scalar(
             "/face/shearer_support",
@@ -213,16 +233,16 @@ impl FaceObserver for RerunObserver {
             .set_recording_name(&sim.cfg.name)
             .map_err(to_output)?;
         self.log_shapes(sim)?;
-        self.log_step(sim)
+        self.log_step(sim, false)
     }
 
     fn log(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
-        self.log_step(sim)
+        self.log_step(sim, false)
     }
 
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
         let step = if super::output::ends_between_logs(sim) {
-            self.log_step(sim)
+            self.log_step(sim, true)
         } else {
             Ok(())
         };
