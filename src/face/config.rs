@@ -6,7 +6,9 @@ use crate::hydraulics::CylinderParams;
 use crate::scenario::file::{
     ControllerSection, PlantSection, ReferenceSection, ScenarioFile, SensorSection,
 };
-use crate::scenario::{plant_params, Checker, Scenario, ScenarioError};
+use crate::scenario::{
+    name_or_stem, parse_toml, plant_params, read_file, Checker, Scenario, ScenarioError,
+};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -393,19 +395,12 @@ impl FaceScenario {
     /// Read and validate a face scenario; URDF paths are relative to the crate root or the
     /// current directory.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&read_file(path)?, path)
     }
 
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let raw: FaceFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let raw: FaceFile = parse_toml(text, path)?;
         let c = Checker { path };
         if raw.supports == 0 || raw.supports > 300 {
             return Err(c.fail(
@@ -541,11 +536,7 @@ impl FaceScenario {
         };
         let rams = Scenario::validate(rams_file, path)?;
         Ok(Self {
-            name: raw.name.clone().unwrap_or_else(|| {
-                path.file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "face".into())
-            }),
+            name: name_or_stem(raw.name.as_deref(), path, "face"),
             description: raw.description,
             seed: raw.seed,
             supports: raw.supports,

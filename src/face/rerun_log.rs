@@ -38,17 +38,7 @@ pub struct RerunObserver {
 }
 
 fn colour(link: &str) -> [u8; 4] {
-    if link.starts_with("pan/") {
-        [70, 75, 85, 255]
-    } else if link.starts_with("leg") {
-        [200, 60, 50, 255]
-    } else if link.starts_with("ram") || link == "push_bar" {
-        [60, 110, 200, 255]
-    } else if link == "canopy" || link == "caving_shield" {
-        [230, 180, 40, 255]
-    } else {
-        [150, 150, 150, 255]
-    }
+    super::scene::part_colour(link).map(|c| (c * 255.0).round() as u8)
 }
 
 fn entity(sim: &FaceSim, i: usize, name: &str) -> String {

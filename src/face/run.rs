@@ -151,7 +151,6 @@ pub struct FaceSim {
     cycle_metrics: Vec<CycleMetrics>,
     sync: (f64, f64, u64),
     events: Vec<String>,
-    base_x_at_start_m: Vec<f64>,
     done: bool,
     gripped: Vec<bool>,
     slipping: Vec<bool>,
@@ -214,11 +213,6 @@ impl FaceSim {
         for i in 0..n {
             face.set_frozen(i, true);
         }
-        let base_x_at_start_m = face
-            .supports
-            .iter()
-            .map(|s| f64::from(face.world.bodies[s.base].translation().x))
-            .collect();
         let first_y = face.supports[cfg.advance.first_support].y_m;
         let sequencer = Sequencer::new(&cfg.advance, cfg.settle_s, first_y - 0.5 * PITCH_M);
         Ok(Self {
@@ -238,7 +232,6 @@ impl FaceSim {
             cycle_metrics: Vec::new(),
             sync: (0.0, 0.0, 0),
             events: Vec::new(),
-            base_x_at_start_m,
             done: false,
             gripped: vec![false; n],
             slipping: vec![false; n],
@@ -834,14 +827,5 @@ impl FaceSim {
             },
             events: self.events.clone(),
         }
-    }
-
-    /// Total base displacement of support `i` since the start [m].
-    pub fn base_travel_m(&self, i: usize) -> f64 {
-        f64::from(
-            self.face.world.bodies[self.face.supports[i].base]
-                .translation()
-                .x,
-        ) - self.base_x_at_start_m[i]
     }
 }

@@ -19,7 +19,9 @@ pub struct FaceScene {
     scene: RenderScene,
 }
 
-fn colour(link: &str) -> [f32; 4] {
+/// The display colour of a link by the part it is (RGBA, 0–1): pans dark, legs red, rams and
+/// push bar blue, canopy and caving shield yellow, the rest steel grey.
+pub fn part_colour(link: &str) -> [f32; 4] {
     if link.starts_with("pan/") {
         [0.30, 0.32, 0.36, 1.0]
     } else if link.starts_with("leg") {
@@ -74,7 +76,7 @@ impl FaceScene {
                 body_from_shape.push(mat(rel) * Mat4::from_quat(turn));
                 shapes.push(Shape {
                     kind,
-                    rgba: colour(name),
+                    rgba: part_colour(name),
                 });
             }
         }

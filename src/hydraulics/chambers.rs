@@ -104,13 +104,38 @@ impl Valve {
         command_v.clamp(-p.command_limit_v, p.command_limit_v)
     }
 
-    /// Rate of the lagged opening [V/s]; zero when the valve has no lag.
+    /// Weight of the new command in one backward-Euler step of the lag over `dt_s`
+    /// (u_v ← u_v + w·(u − u_v); w = 1 without lag), stable for any step.
     #[inline]
-    pub fn opening_rate_v_s(p: &CylinderParams, opening_v: f64, saturated_v: f64) -> f64 {
+    pub fn lag_weight(p: &CylinderParams, dt_s: f64) -> f64 {
         if p.valve_time_constant_s > 0.0 {
-            (saturated_v - opening_v) / p.valve_time_constant_s
+            dt_s / (p.valve_time_constant_s + dt_s)
         } else {
-            0.0
+            1.0
         }
     }
+}
+
+/// One sub-step of `dt_s` of the valve and both chambers with the rod at `y_m` moving at
+/// `v_m_s`: the opening follows the saturated command `u_sat` with weight `lag_weight`
+/// ([`Valve::lag_weight`]), then the pressures take an explicit step of eq 3 and are held in
+/// [P_r, P_s]. Shared by the standalone plant and the engine-driven force element.
+#[inline]
+pub fn substep_valve_and_chambers(
+    p: &CylinderParams,
+    y_m: f64,
+    v_m_s: f64,
+    u_sat: f64,
+    lag_weight: f64,
+    dt_s: f64,
+    opening_v: &mut f64,
+    pressures: &mut ChamberPressures,
+) {
+    *opening_v += lag_weight * (u_sat - *opening_v);
+    let (dp1, dp2) = pressure_rates_pa_s(p, y_m, v_m_s, *opening_v, *pressures);
+    *pressures = ChamberPressures {
+        cap_pa: pressures.cap_pa + dt_s * dp1,
+        rod_pa: pressures.rod_pa + dt_s * dp2,
+    }
+    .clamped(p);
 }

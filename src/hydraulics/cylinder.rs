@@ -9,7 +9,7 @@
 //! integrator; it needs one evaluation of the flows and of the friction per sub-step. The
 //! time-varying disturbance is sampled at each sub-step's midpoint.
 
-use super::chambers::{pressure_rates_pa_s, ChamberPressures, Valve};
+use super::chambers::{pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, Valve};
 use super::params::CylinderParams;
 use crate::load::FrictionLoad;
 
@@ -78,16 +78,6 @@ impl CylinderPlant {
             + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s)
     }
 
-    /// Weight of the new command in one backward-Euler step of the valve lag.
-    #[inline]
-    fn lag_weight(p: &CylinderParams, dt_s: f64) -> f64 {
-        if p.valve_time_constant_s > 0.0 {
-            dt_s / (p.valve_time_constant_s + dt_s)
-        } else {
-            1.0
-        }
-    }
-
     #[inline]
     fn substep(
         &mut self,
@@ -99,19 +89,16 @@ impl CylinderPlant {
     ) {
         let p = self.params;
         let s = &mut self.state;
-        s.valve_opening_v += lag_weight * (u_sat - s.valve_opening_v);
-        let (dp1, dp2) = pressure_rates_pa_s(
+        substep_valve_and_chambers(
             &p,
             s.position_m,
             s.velocity_m_s,
-            s.valve_opening_v,
-            s.pressures,
+            u_sat,
+            lag_weight,
+            dt_s,
+            &mut s.valve_opening_v,
+            &mut s.pressures,
         );
-        s.pressures = ChamberPressures {
-            cap_pa: s.pressures.cap_pa + dt_s * dp1,
-            rod_pa: s.pressures.rod_pa + dt_s * dp2,
-        }
-        .clamped(&p);
         let a = self.net_force_n(load, disturbance_n) / p.mass_kg;
         let s = &mut self.state;
         s.velocity_m_s += dt_s * a;
@@ -121,7 +108,7 @@ impl CylinderPlant {
     /// One sub-step of `dt_s` from time `t_s` with the command `command_v` held.
     pub fn step(&mut self, t_s: f64, dt_s: f64, command_v: f64, load: &FrictionLoad) {
         let u = Valve::saturate(&self.params, command_v);
-        let w = Self::lag_weight(&self.params, dt_s);
+        let w = Valve::lag_weight(&self.params, dt_s);
         let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
         self.substep(dt_s, u, w, load, d);
     }
@@ -139,7 +126,7 @@ impl CylinderPlant {
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         let u = Valve::saturate(&self.params, command_v);
-        let w = Self::lag_weight(&self.params, h);
+        let w = Valve::lag_weight(&self.params, h);
         let mut disturbance = load.disturbance_sampler(t_s, h);
         for _ in 0..n {
             let d = disturbance.next_n();

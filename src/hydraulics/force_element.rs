@@ -8,7 +8,7 @@
 //! the mean over the sub-steps, so the impulse handed to the engine equals the one the chambers
 //! delivered.
 
-use super::chambers::{pressure_rates_pa_s, ChamberPressures, Valve};
+use super::chambers::{substep_valve_and_chambers, ChamberPressures, Valve};
 use super::params::CylinderParams;
 
 /// Valve and chamber state of one cylinder whose rod motion comes from outside.
@@ -52,22 +52,20 @@ impl CylinderForceElement {
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         let u = Valve::saturate(&p, command_v);
-        let w = if p.valve_time_constant_s > 0.0 {
-            h / (p.valve_time_constant_s + h)
-        } else {
-            1.0
-        };
+        let w = Valve::lag_weight(&p, h);
         let mut sum_force = 0.0;
         for i in 0..n {
-            self.valve_opening_v += w * (u - self.valve_opening_v);
             let y = y_m + v_m_s * (i as f64 + 0.5) * h;
-            let (dp1, dp2) =
-                pressure_rates_pa_s(&p, y, v_m_s, self.valve_opening_v, self.pressures);
-            self.pressures = ChamberPressures {
-                cap_pa: self.pressures.cap_pa + h * dp1,
-                rod_pa: self.pressures.rod_pa + h * dp2,
-            }
-            .clamped(&p);
+            substep_valve_and_chambers(
+                &p,
+                y,
+                v_m_s,
+                u,
+                w,
+                h,
+                &mut self.valve_opening_v,
+                &mut self.pressures,
+            );
             sum_force += self.pressures.force_n(&p);
         }
         sum_force / n as f64

@@ -178,23 +178,43 @@ impl Checker<'_> {
     }
 }
 
+/// A scenario file's text, or an error naming the file.
+pub(crate) fn read_file(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// TOML text into `T`, syntax errors and unknown keys reported with `path`, line and column.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+) -> Result<T, ScenarioError> {
+    toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// The written name, else the file stem, else `fallback`.
+pub(crate) fn name_or_stem(name: Option<&str>, path: &Path, fallback: &str) -> String {
+    name.map(str::to_string).unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| fallback.into())
+    })
+}
+
 impl Scenario {
     /// Read and validate a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&read_file(path)?, path)
     }
 
     /// Parse and validate TOML text; `path` is used for messages and the default name.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let raw: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        Self::validate(raw, path)
+        Self::validate(parse_toml(text, path)?, path)
     }
 
     /// Validate an already parsed file (also used for the rams of a face scenario).
@@ -295,11 +315,7 @@ impl Scenario {
         );
         validate_roc(&c, &ctl.roc)?;
         Ok(Self {
-            name: raw.name.clone().unwrap_or_else(|| {
-                path.file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "scenario".into())
-            }),
+            name: name_or_stem(raw.name.as_deref(), path, "scenario"),
             description: raw.description.clone(),
             seed: raw.seed,
             duration_s,
