@@ -128,8 +128,7 @@ pub fn substep_valve_and_chambers(
     u_sat: f64,
     lag_weight: f64,
     dt_s: f64,
-    opening_v: &mut f64,
-    pressures: &mut ChamberPressures,
+    (opening_v, pressures): (&mut f64, &mut ChamberPressures),
 ) {
     *opening_v += lag_weight * (u_sat - *opening_v);
     let (dp1, dp2) = pressure_rates_pa_s(p, y_m, v_m_s, *opening_v, *pressures);

@@ -96,8 +96,7 @@ impl CylinderPlant {
             u_sat,
             lag_weight,
             dt_s,
-            &mut s.valve_opening_v,
-            &mut s.pressures,
+            (&mut s.valve_opening_v, &mut s.pressures),
         );
         let a = self.net_force_n(load, disturbance_n) / p.mass_kg;
         let s = &mut self.state;

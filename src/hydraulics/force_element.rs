@@ -63,8 +63,7 @@ impl CylinderForceElement {
                 u,
                 w,
                 h,
-                &mut self.valve_opening_v,
-                &mut self.pressures,
+                (&mut self.valve_opening_v, &mut self.pressures),
             );
             sum_force += self.pressures.force_n(&p);
         }
