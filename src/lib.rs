@@ -4,7 +4,7 @@
 //! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
 //! output-feedback controller), [`scenario`] (TOML scenarios), [`backend`] (what the loop
 //! drives: the standalone plant or a rig over Modbus TCP), [`sim`] (the run loop),
-//! [`metrics`], [`bench`] (the engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results) and [`twin`]
+//! [`metrics`], [`bench`] (the engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results), [`study`] (what-if studies of face straightness) and [`twin`]
 //! (URDF supports and conveyor pans in rapier3d); [`render`] draws a face in a window or
 //! offscreen.
 
@@ -26,4 +26,5 @@ pub mod reference;
 pub mod render;
 pub mod scenario;
 pub mod sim;
+pub mod study;
 pub mod twin;

@@ -166,6 +166,64 @@ enum Command {
         #[command(subcommand)]
         what: BenchWhat,
     },
+    /// What-if studies of face straightness: run, merge, export, report.
+    Study {
+        #[command(subcommand)]
+        what: StudyWhat,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyWhat {
+    /// Run a study's cases in parallel into a results database; finished cases are skipped,
+    /// so running it again resumes.
+    Run {
+        /// Study file (TOML), e.g. assets/studies/pi-vs-roc.toml.
+        study: PathBuf,
+        /// Results database (SQLite; created if missing).
+        #[arg(long)]
+        db: PathBuf,
+        /// Run only shard K of N (cases whose id mod N is K − 1), e.g.
+        /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Worker threads (default: every core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge results databases of one study (e.g. its shards) into one.
+    Merge {
+        /// Databases to merge.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The merged database (created if missing).
+        #[arg(long)]
+        into: PathBuf,
+    },
+    /// Export one CSV row per case: its parameters and metrics.
+    Export {
+        /// Results database.
+        #[arg(long)]
+        db: PathBuf,
+        /// CSV file to write.
+        #[arg(long)]
+        csv: PathBuf,
+    },
+    /// Write report.md, report.html and plots (PNG and SVG).
+    Report {
+        /// Results database.
+        #[arg(long)]
+        db: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/study-report")]
+        out: PathBuf,
+        /// Response to analyse (a case metric column).
+        #[arg(long, default_value = "conveyor_lsq_max_mm")]
+        response: String,
+    },
 }
 
 #[derive(Subcommand)]
@@ -315,6 +373,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", report.timing.to_text());
             eprintln!("wrote {}", opts.out.display());
         }
+        Some(Command::Study { what }) => study(what)?,
         Some(Command::Bench {
             what:
                 BenchWhat::Rig {
@@ -450,6 +509,90 @@ fn paper(out: PathBuf) -> Result<()> {
     let (_, summary) = facetwin::app::run_paper(&out).context("paper reproduction")?;
     println!("{summary}");
     eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+fn study(what: StudyWhat) -> Result<()> {
+    use facetwin::study::{self, db, report, RunOptions, Shard, Study};
+    match what {
+        StudyWhat::Run {
+            study: file,
+            db: db_path,
+            shard,
+            jobs,
+            quiet,
+        } => {
+            let s = Study::load(&file)?;
+            let shard = shard
+                .as_deref()
+                .map(Shard::parse)
+                .transpose()?
+                .unwrap_or(Shard::ALL);
+            let opts = RunOptions {
+                shard,
+                jobs,
+                progress: !quiet,
+            };
+            let r = study::run(&s, &db_path, &opts)?;
+            println!(
+                "study {}: {} cases, shard {}/{} holds {}: {} already done, {} run ({} failed) in {:.1} s ({:.1} cases/min, {:.1} s of case time)",
+                s.name,
+                r.total,
+                shard.index,
+                shard.count,
+                r.in_shard,
+                r.skipped,
+                r.ran,
+                r.failed,
+                r.wall_secs,
+                r.cases_per_minute(),
+                r.case_secs
+            );
+            println!("results in {}", db_path.display());
+        }
+        StudyWhat::Merge { inputs, into } => {
+            let mut out = db::ResultsDb::open(&into)?;
+            for i in &inputs {
+                let n = out.merge_from(i)?;
+                println!("{}: {n} cases merged", i.display());
+            }
+            println!(
+                "{} holds {} cases",
+                into.display(),
+                out.finished_ids()?.len()
+            );
+        }
+        StudyWhat::Export { db: db_path, csv } => {
+            let d = db::ResultsDb::open_existing(&db_path)?;
+            let n = db::export_csv(&d, &csv)?;
+            println!("wrote {} ({n} cases)", csv.display());
+        }
+        StudyWhat::Report {
+            db: db_path,
+            out,
+            response,
+        } => {
+            let d = db::ResultsDb::open_existing(&db_path)?;
+            let r = report::write_report(&d, &out, &response)?;
+            println!(
+                "study {}: {} of {} cases ({} failed); {response}:",
+                r.study, r.cases, r.total_cases, r.failed
+            );
+            for (k, inf) in r.ranking.iter().enumerate() {
+                println!(
+                    "  {}. {:<32} eta² {:.3}  range of group means {:.3} mm",
+                    k + 1,
+                    inf.key,
+                    inf.eta_squared,
+                    inf.effect_range
+                );
+            }
+            if let (Some(b), Some(w)) = (r.best, r.worst) {
+                println!("  best case {} ({:.3} mm), worst case {} ({:.3} mm)", b.0, b.1, w.0, w.1);
+            }
+            println!("wrote {}", out.join("report.md").display());
+        }
+    }
     Ok(())
 }
 

@@ -47,6 +47,26 @@ struct FaceFile {
     controller: ControllerSection,
     #[serde(default)]
     advance: AdvanceSection,
+    #[serde(default)]
+    disturbance: DisturbanceSection,
+}
+
+/// `[disturbance]`: a force on each ram's piston, F_d,i = A_i·sin(2π·f·t + φ_i) (the face
+/// analogue of the paper's F_d1, F_d2), with A_i = A·(1 + s·U(−1, 1)) and φ_i ~ U(0, 2π)
+/// drawn per support from the scenario seed.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DisturbanceSection {
+    #[serde(default)]
+    ram_amplitude_n: f64,
+    #[serde(default)]
+    ram_amplitude_spread: f64,
+    #[serde(default = "default_disturbance_frequency")]
+    frequency_hz: f64,
+}
+
+fn default_disturbance_frequency() -> f64 {
+    0.5
 }
 
 fn one_u64() -> u64 {
@@ -316,6 +336,17 @@ pub struct AdvanceConfig {
     pub last_support: usize,
 }
 
+/// Per-support disturbance force on the rams (see `[disturbance]` in the schema).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RamDisturbance {
+    /// Mean amplitude A [N].
+    pub amplitude_n: f64,
+    /// Relative spread s of the amplitude between supports (0 to 1).
+    pub amplitude_spread: f64,
+    /// Frequency f [Hz].
+    pub frequency_hz: f64,
+}
+
 /// A validated face scenario.
 #[derive(Debug, Clone)]
 pub struct FaceScenario {
@@ -357,6 +388,8 @@ pub struct FaceScenario {
     pub legs: LegConfig,
     /// Advance sequence.
     pub advance: AdvanceConfig,
+    /// Disturbance force on the rams.
+    pub disturbance: RamDisturbance,
     /// The rams: plant, sensor, controller and timing, as a standalone scenario with one
     /// cylinder per support (its reference is unused: the sequence makes the references).
     pub rams: Scenario,
@@ -535,6 +568,21 @@ impl FaceScenario {
             controller: raw.controller.clone(),
         };
         let rams = Scenario::validate(rams_file, path)?;
+        let d = &raw.disturbance;
+        let disturbance = RamDisturbance {
+            amplitude_n: c.non_negative("disturbance.ram_amplitude_n", d.ram_amplitude_n)?,
+            amplitude_spread: {
+                let s = c.non_negative("disturbance.ram_amplitude_spread", d.ram_amplitude_spread)?;
+                if s > 1.0 {
+                    return Err(c.fail(
+                        "disturbance.ram_amplitude_spread",
+                        format!("must be 0 to 1 (got {s})"),
+                    ));
+                }
+                s
+            },
+            frequency_hz: c.non_negative("disturbance.frequency_hz", d.frequency_hz)?,
+        };
         Ok(Self {
             name: name_or_stem(raw.name.as_deref(), path, "face"),
             description: raw.description,
@@ -555,6 +603,7 @@ impl FaceScenario {
             roof_friction: c.within("roof.friction", raw.roof.friction, 0.0, 1.5)?,
             legs,
             advance,
+            disturbance,
             rams,
             source: path.to_path_buf(),
         })

@@ -155,6 +155,8 @@ pub struct FaceSim {
     gripped: Vec<bool>,
     slipping: Vec<bool>,
     controller_kinds: Vec<crate::scenario::ControllerKind>,
+    /// Per support (A_i [N], φ_i [rad]) of the ram disturbance.
+    disturbance: Vec<(f64, f64)>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -184,6 +186,19 @@ pub fn draw_friction(cfg: &FaceScenario) -> Vec<f64> {
             super::config::FrictionDistribution::Normal => {
                 (cfg.friction_mean + normal.map_or(0.0, |n| n.sample(&mut rng))).clamp(0.05, 1.5)
             }
+        })
+        .collect()
+}
+
+/// Draw each support's ram disturbance amplitude A_i [N] and phase φ_i [rad].
+pub fn draw_disturbance(cfg: &FaceScenario) -> Vec<(f64, f64)> {
+    let d = cfg.disturbance;
+    let mut rng = StdRng::seed_from_u64(cfg.seed ^ 0xD157_0A3B);
+    (0..cfg.supports)
+        .map(|_| {
+            let spread = d.amplitude_spread * rng.random_range(-1.0..=1.0);
+            let phase = rng.random_range(0.0..std::f64::consts::TAU);
+            (d.amplitude_n * (1.0 + spread), phase)
         })
         .collect()
 }
@@ -236,6 +251,7 @@ impl FaceSim {
             gripped: vec![false; n],
             slipping: vec![false; n],
             controller_kinds: vec![cfg.rams.controller_kind; n],
+            disturbance: draw_disturbance(&cfg),
             face,
             cfg,
         })
@@ -699,7 +715,10 @@ impl FaceSim {
                 }
             }
             self.ram_command_v[i] = command;
-            let f = self.rams[i].advance(ram.q_m, ram.v_m_s, command, dt, sub);
+            let (amplitude_n, phase_rad) = self.disturbance[i];
+            let omega = std::f64::consts::TAU * self.cfg.disturbance.frequency_hz;
+            let f = self.rams[i].advance(ram.q_m, ram.v_m_s, command, dt, sub)
+                + amplitude_n * (omega * (t_s + 0.5 * dt) + phase_rad).sin();
             let s = self.face.supports[i].ram;
             s.apply(&mut self.face.world.bodies, &ram, f);
             if self.modes[i] != Mode::Full {

@@ -1,0 +1,442 @@
+//! The study file (TOML): a base face scenario, the axes to vary and how to sample them.
+//!
+//! ```toml
+//! name = "pi-vs-roc"
+//! base = "../scenarios/face-50.toml"   # relative to this file
+//! seed = 1                              # sampling and replicate seeds
+//! replicates = 2                        # seeds per design point: seed, seed + 1, …
+//!
+//! [design]
+//! method = "grid"                       # or "random" / "latin-hypercube" (with `samples`)
+//!
+//! [[axis]]
+//! key = "controller.kind"               # any dotted key of the face scenario
+//! values = ["pi", "roc"]                # a list (grid, or categorical when sampled) …
+//!
+//! [[axis]]
+//! key = "floor.friction_spread"
+//! min = 0.0                             # … or a range: `steps` points on a grid,
+//! max = 0.1                             #   uniform / stratified draws when sampled
+//! steps = 3
+//! ```
+//!
+//! Every case's scenario is validated when the study is loaded, so a value the face scenario
+//! rejects is an error naming the study file, the axis and the scenario key.
+
+use super::StudyError;
+use crate::face::FaceScenario;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StudyFile {
+    name: Option<String>,
+    #[serde(default)]
+    description: String,
+    base: PathBuf,
+    #[serde(default = "one")]
+    seed: u64,
+    #[serde(default = "one_usize")]
+    replicates: usize,
+    #[serde(default)]
+    design: DesignSection,
+    #[serde(default)]
+    axis: Vec<AxisSection>,
+}
+
+fn one() -> u64 {
+    1
+}
+fn one_usize() -> usize {
+    1
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DesignSection {
+    #[serde(default = "default_method")]
+    method: String,
+    samples: Option<usize>,
+}
+
+fn default_method() -> String {
+    "grid".into()
+}
+
+impl Default for DesignSection {
+    fn default() -> Self {
+        Self {
+            method: default_method(),
+            samples: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisSection {
+    key: String,
+    values: Option<Vec<toml::Value>>,
+    min: Option<toml::Value>,
+    max: Option<toml::Value>,
+    steps: Option<usize>,
+}
+
+/// How the design points are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Every combination of the axes' values.
+    Grid,
+    /// `samples` independent uniform draws.
+    Random,
+    /// `samples` points, each axis stratified into `samples` equal bins, one draw per bin.
+    LatinHypercube,
+}
+
+/// What an axis ranges over.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AxisRange {
+    /// Listed values (numbers, strings or booleans).
+    Values(Vec<toml::Value>),
+    /// A continuous range [min, max] (integers when both ends are integers); `steps` points
+    /// for a grid.
+    Range {
+        /// Lower end.
+        min: f64,
+        /// Upper end.
+        max: f64,
+        /// Whether the key takes integers.
+        integer: bool,
+        /// Grid points (grid method only).
+        steps: usize,
+    },
+}
+
+/// One varied parameter.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Axis {
+    /// Dotted key of the face scenario, e.g. `floor.friction_spread`.
+    pub key: String,
+    /// Its values.
+    pub range: AxisRange,
+}
+
+impl Axis {
+    /// Whether the values are numbers (plotted on a numeric axis).
+    pub fn is_numeric(&self) -> bool {
+        match &self.range {
+            AxisRange::Range { .. } => true,
+            AxisRange::Values(v) => v.iter().all(|x| x.as_float().is_some() || x.is_integer()),
+        }
+    }
+}
+
+/// A validated study.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// Name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The base face scenario file.
+    pub base_path: PathBuf,
+    /// Its text (every case is this with the axes' values set).
+    pub base_text: String,
+    /// Seed for sampling; replicate r of every design point runs with seed + r.
+    pub seed: u64,
+    /// Seeds per design point.
+    pub replicates: usize,
+    /// Sampling method.
+    pub method: Method,
+    /// Design points for random and Latin-hypercube sampling.
+    pub samples: usize,
+    /// The varied parameters.
+    pub axes: Vec<Axis>,
+    /// The study file.
+    pub source: PathBuf,
+}
+
+fn invalid(path: &Path, key: &str, message: impl Into<String>) -> StudyError {
+    StudyError::Invalid {
+        path: path.to_path_buf(),
+        key: key.to_string(),
+        message: message.into(),
+    }
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+impl Study {
+    /// Read and validate a study file, its base scenario, and every case it defines.
+    pub fn load(path: &Path) -> Result<Self, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|source| StudyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parse and validate study text (`path` names it in messages and anchors `base`).
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, StudyError> {
+        let raw: StudyFile = toml::from_str(text).map_err(|e| StudyError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let base_path = resolve_base(path, &raw.base);
+        let base_text = std::fs::read_to_string(&base_path).map_err(|source| StudyError::Io {
+            path: base_path.clone(),
+            source,
+        })?;
+        let base_value: toml::Table = toml::from_str(&base_text).map_err(|e| StudyError::Parse {
+            path: base_path.clone(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let method = match raw.design.method.as_str() {
+            "grid" => Method::Grid,
+            "random" => Method::Random,
+            "latin-hypercube" | "lhs" => Method::LatinHypercube,
+            other => {
+                return Err(invalid(
+                    path,
+                    "design.method",
+                    format!("must be \"grid\", \"random\" or \"latin-hypercube\" (got \"{other}\")"),
+                ))
+            }
+        };
+        let samples = match (method, raw.design.samples) {
+            (Method::Grid, Some(_)) => {
+                return Err(invalid(
+                    path,
+                    "design.samples",
+                    "applies to random and latin-hypercube designs only (a grid has every combination)",
+                ))
+            }
+            (Method::Grid, None) => 0,
+            (_, Some(n)) if (1..=100_000).contains(&n) => n,
+            (_, Some(n)) => {
+                return Err(invalid(
+                    path,
+                    "design.samples",
+                    format!("must be 1 to 100000 (got {n})"),
+                ))
+            }
+            (_, None) => {
+                return Err(invalid(
+                    path,
+                    "design.samples",
+                    "is required for a random or latin-hypercube design",
+                ))
+            }
+        };
+        if raw.replicates == 0 || raw.replicates > 1000 {
+            return Err(invalid(
+                path,
+                "replicates",
+                format!("must be 1 to 1000 (got {})", raw.replicates),
+            ));
+        }
+        let mut axes = Vec::with_capacity(raw.axis.len());
+        for (k, a) in raw.axis.iter().enumerate() {
+            let at = format!("axis[{k}]");
+            let key = a.key.trim();
+            if key.is_empty() {
+                return Err(invalid(path, &format!("{at}.key"), "must not be empty"));
+            }
+            if key == "seed" || key == "name" {
+                return Err(invalid(
+                    path,
+                    &format!("{at}.key"),
+                    format!("`{key}` cannot be varied (seeds come from `seed` and `replicates`)"),
+                ));
+            }
+            if axes.iter().any(|x: &Axis| x.key == key) {
+                return Err(invalid(
+                    path,
+                    &format!("{at}.key"),
+                    format!("`{key}` is varied twice"),
+                ));
+            }
+            let range = match (&a.values, &a.min, &a.max) {
+                (Some(v), None, None) => {
+                    if v.is_empty() {
+                        return Err(invalid(path, &format!("{at}.values"), "must not be empty"));
+                    }
+                    if a.steps.is_some() {
+                        return Err(invalid(
+                            path,
+                            &format!("{at}.steps"),
+                            "applies to a min/max range only",
+                        ));
+                    }
+                    AxisRange::Values(v.clone())
+                }
+                (None, Some(lo), Some(hi)) => {
+                    let (Some(min), Some(max)) = (number(lo), number(hi)) else {
+                        return Err(invalid(
+                            path,
+                            &format!("{at}.min"),
+                            "min and max must be numbers",
+                        ));
+                    };
+                    if !(min.is_finite() && max.is_finite() && min < max) {
+                        return Err(invalid(
+                            path,
+                            &format!("{at}.max"),
+                            format!("must be finite and above min (got min {min}, max {max})"),
+                        ));
+                    }
+                    let steps = match (method, a.steps) {
+                        (Method::Grid, Some(s)) if s >= 2 => s,
+                        (Method::Grid, _) => {
+                            return Err(invalid(
+                                path,
+                                &format!("{at}.steps"),
+                                "a grid over a min/max range needs steps ≥ 2",
+                            ))
+                        }
+                        (_, Some(_)) => {
+                            return Err(invalid(
+                                path,
+                                &format!("{at}.steps"),
+                                "applies to a grid design only",
+                            ))
+                        }
+                        (_, None) => 0,
+                    };
+                    AxisRange::Range {
+                        min,
+                        max,
+                        integer: lo.is_integer() && hi.is_integer(),
+                        steps,
+                    }
+                }
+                _ => {
+                    return Err(invalid(
+                        path,
+                        &at,
+                        "needs either `values = [...]` or both `min` and `max`",
+                    ))
+                }
+            };
+            axes.push(Axis {
+                key: key.to_string(),
+                range,
+            });
+        }
+        let study = Self {
+            name: raw.name.unwrap_or_else(|| {
+                path.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "study".into())
+            }),
+            description: raw.description,
+            base_path,
+            base_text,
+            seed: raw.seed,
+            replicates: raw.replicates,
+            method,
+            samples,
+            axes,
+            source: path.to_path_buf(),
+        };
+        // Every case must be a valid face scenario: find out now, not an hour into the run.
+        let cases = super::design::cases(&study);
+        if cases.len() > 1_000_000 {
+            return Err(invalid(
+                path,
+                "axis",
+                format!("define {} cases (at most 1000000)", cases.len()),
+            ));
+        }
+        for case in &cases {
+            study.scenario_checked(&base_value, case)?;
+        }
+        Ok(study)
+    }
+
+    /// The face scenario of `case`, as the face runner reads it.
+    pub fn scenario(&self, case: &super::Case) -> Result<FaceScenario, StudyError> {
+        let base: toml::Table =
+            toml::from_str(&self.base_text).map_err(|e| StudyError::Parse {
+                path: self.base_path.clone(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
+        self.scenario_checked(&base, case)
+    }
+
+    fn scenario_checked(
+        &self,
+        base: &toml::Table,
+        case: &super::Case,
+    ) -> Result<FaceScenario, StudyError> {
+        let mut table = base.clone();
+        for (key, value) in &case.params {
+            set_dotted(&mut table, key, value.clone()).map_err(|m| {
+                invalid(&self.source, key, format!("cannot be set in the base scenario: {m}"))
+            })?;
+        }
+        table.insert("seed".into(), toml::Value::Integer(case.seed as i64));
+        table.insert(
+            "name".into(),
+            toml::Value::String(format!("{}-case-{}", self.name, case.id)),
+        );
+        let text = toml::to_string(&table).map_err(|e| StudyError::Parse {
+            path: self.base_path.clone(),
+            message: e.to_string(),
+        })?;
+        FaceScenario::from_toml(&text, &self.base_path).map_err(|e| StudyError::Case {
+            path: self.source.clone(),
+            case: case.id,
+            params: case.describe(),
+            source: e,
+        })
+    }
+}
+
+/// Set `a.b.c = value` in `table`, creating the intermediate tables.
+fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut t = table;
+    for p in parts {
+        if p.is_empty() {
+            return Err("empty key segment".into());
+        }
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    if last.is_empty() {
+        return Err("empty key segment".into());
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// `base` relative to the study file's folder, else as given, else from the crate root.
+fn resolve_base(study: &Path, base: &Path) -> PathBuf {
+    if base.is_absolute() {
+        return base.to_path_buf();
+    }
+    let beside = study.parent().unwrap_or(Path::new(".")).join(base);
+    if beside.exists() {
+        return beside;
+    }
+    if base.exists() {
+        return base.to_path_buf();
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(base);
+    if root.exists() {
+        root
+    } else {
+        beside
+    }
+}
