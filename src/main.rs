@@ -294,12 +294,25 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((parse(w)?, parse(h)?))
 }
 
+/// The error and its causes, each cause left out when the message before already says it.
+fn message(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
     }
@@ -588,7 +601,10 @@ fn study(what: StudyWhat) -> Result<()> {
                 );
             }
             if let (Some(b), Some(w)) = (r.best, r.worst) {
-                println!("  best case {} ({:.3} mm), worst case {} ({:.3} mm)", b.0, b.1, w.0, w.1);
+                println!(
+                    "  best case {} ({:.3} mm), worst case {} ({:.3} mm)",
+                    b.0, b.1, w.0, w.1
+                );
             }
             println!("wrote {}", out.join("report.md").display());
         }

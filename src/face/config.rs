@@ -572,7 +572,8 @@ impl FaceScenario {
         let disturbance = RamDisturbance {
             amplitude_n: c.non_negative("disturbance.ram_amplitude_n", d.ram_amplitude_n)?,
             amplitude_spread: {
-                let s = c.non_negative("disturbance.ram_amplitude_spread", d.ram_amplitude_spread)?;
+                let s =
+                    c.non_negative("disturbance.ram_amplitude_spread", d.ram_amplitude_spread)?;
                 if s > 1.0 {
                     return Err(c.fail(
                         "disturbance.ram_amplitude_spread",

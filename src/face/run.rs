@@ -389,6 +389,7 @@ impl FaceSim {
                 Mode::Full => self.face.set_frozen(i, false),
                 Mode::PushOnly => {
                     self.face.set_frozen(i, true);
+                    self.face.set_colliders_enabled(i, true);
                     let s = &self.face.supports[i];
                     let moving: Vec<RigidBodyHandle> = s
                         .all

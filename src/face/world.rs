@@ -174,6 +174,9 @@ fn grip_joint(base: &RigidBody) -> GenericJoint {
         .build()
 }
 
+/// The support links that keep their contacts (see [`build`]).
+pub const CONTACT_LINKS: [&str; 2] = ["base", "canopy"];
+
 /// Build the face with base friction `friction[i]` under support i.
 pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinError> {
     let support_model = load_model(&cfg.support_urdf)?;
@@ -244,14 +247,24 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
             &mut world.impulse_joints,
         )?;
         let base = link(&inst, "base", &surl)?;
+        // The load path of a shield is base–floor and canopy–roof (and canopy to canopy
+        // beside it): only those links keep their contacts. The linkage, legs, rams and push
+        // bar carry nothing through contacts in the working face, and their collision pairs
+        // with the floor, the roof and the neighbours were the largest cost of a step.
         for (name, handles) in &inst.colliders {
             let mu = if name == "base" {
                 friction[i] as f32
             } else {
                 1.0
             };
+            let touches = CONTACT_LINKS.contains(&name.as_str());
             for h in handles {
-                world.colliders[*h].set_friction(mu);
+                let c = &mut world.colliders[*h];
+                c.set_friction(mu);
+                if !touches {
+                    c.set_collision_groups(InteractionGroups::none());
+                    c.set_solver_groups(InteractionGroups::none());
+                }
             }
         }
         for handles in pan_inst.colliders.values() {
@@ -375,6 +388,22 @@ impl FaceWorld {
                 if !frozen {
                     b.set_linvel(Vector::ZERO, true);
                     b.set_angvel(Vector::ZERO, true);
+                }
+            }
+        }
+        self.set_colliders_enabled(i, !frozen);
+    }
+
+    /// Put support `i`'s colliders into the collision pipeline or take them out. A frozen
+    /// support's contact pairs (fixed against fixed) carry nothing, yet the narrow phase would
+    /// visit every one of them each step — for a long face, most of its work.
+    pub fn set_colliders_enabled(&mut self, i: usize, enabled: bool) {
+        for h in &self.supports[i].all {
+            for c in self.world.bodies[*h].colliders() {
+                if let Some(c) = self.world.colliders.get_mut(*c) {
+                    if c.is_enabled() != enabled {
+                        c.set_enabled(enabled);
+                    }
                 }
             }
         }

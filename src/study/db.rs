@@ -55,7 +55,10 @@ fn cycle_values(c: &crate::face::run::CycleMetrics) -> [f64; 12] {
         c.supports.head_tail_rms_mm,
         c.supports.lsq_max_mm,
         c.supports.lsq_rms_mm,
-        c.pulls.iter().map(|p| p.max_abs_error_mm).fold(0.0, f64::max),
+        c.pulls
+            .iter()
+            .map(|p| p.max_abs_error_mm)
+            .fold(0.0, f64::max),
         c.pulls.iter().map(|p| p.rms_error_mm).sum::<f64>() / n,
         c.sync_max_abs_mm,
         c.sync_mean_abs_mm,
@@ -75,10 +78,14 @@ pub fn case_values(m: &FaceMetrics) -> [Option<f64>; 13] {
     let pulls: Vec<_> = m.cycles.iter().flat_map(|c| c.pulls.iter()).collect();
     out[8] = Some(pulls.iter().map(|p| p.max_abs_error_mm).fold(0.0, f64::max));
     out[9] = Some(pulls.iter().map(|p| p.rms_error_mm).sum::<f64>() / pulls.len().max(1) as f64);
-    out[10] = Some(m.cycles.iter().map(|c| c.sync_max_abs_mm).fold(0.0, f64::max));
-    out[11] = Some(
-        m.cycles.iter().map(|c| c.sync_mean_abs_mm).sum::<f64>() / m.cycles.len() as f64,
+    out[10] = Some(
+        m.cycles
+            .iter()
+            .map(|c| c.sync_max_abs_mm)
+            .fold(0.0, f64::max),
     );
+    out[11] =
+        Some(m.cycles.iter().map(|c| c.sync_mean_abs_mm).sum::<f64>() / m.cycles.len() as f64);
     out[12] = Some(m.mean_base_travel_mm);
     out
 }
@@ -249,11 +256,14 @@ impl ResultsDb {
                     ("definition", definition.to_string()),
                     ("total_cases", cases.len().to_string()),
                 ] {
-                    tx.execute("INSERT INTO meta (key, value) VALUES (?1, ?2)", params![k, v])
-                        .map_err(|e| StudyError::Db {
-                            path: path.clone(),
-                            message: e.to_string(),
-                        })?;
+                    tx.execute(
+                        "INSERT INTO meta (key, value) VALUES (?1, ?2)",
+                        params![k, v],
+                    )
+                    .map_err(|e| StudyError::Db {
+                        path: path.clone(),
+                        message: e.to_string(),
+                    })?;
                 }
                 tx.commit().map_err(|e| StudyError::Db {
                     path,
@@ -341,7 +351,11 @@ impl ResultsDb {
             for c in &m.cycles {
                 let mut a: Vec<rusqlite::types::Value> =
                     vec![id.into(), (c.cycle as i64).into(), c.end_s.into()];
-                a.extend(cycle_values(c).iter().map(|v| rusqlite::types::Value::from(*v)));
+                a.extend(
+                    cycle_values(c)
+                        .iter()
+                        .map(|v| rusqlite::types::Value::from(*v)),
+                );
                 tx.execute(&sql, rusqlite::params_from_iter(a)).map_err(e)?;
                 for p in &c.pulls {
                     tx.execute(

@@ -192,10 +192,11 @@ impl Study {
             path: base_path.clone(),
             source,
         })?;
-        let base_value: toml::Table = toml::from_str(&base_text).map_err(|e| StudyError::Parse {
-            path: base_path.clone(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let base_value: toml::Table =
+            toml::from_str(&base_text).map_err(|e| StudyError::Parse {
+                path: base_path.clone(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
         let method = match raw.design.method.as_str() {
             "grid" => Method::Grid,
             "random" => Method::Random,
@@ -204,18 +205,18 @@ impl Study {
                 return Err(invalid(
                     path,
                     "design.method",
-                    format!("must be \"grid\", \"random\" or \"latin-hypercube\" (got \"{other}\")"),
+                    format!(
+                        "must be \"grid\", \"random\" or \"latin-hypercube\" (got \"{other}\")"
+                    ),
                 ))
             }
         };
         let samples = match (method, raw.design.samples) {
-            (Method::Grid, Some(_)) => {
-                return Err(invalid(
-                    path,
-                    "design.samples",
-                    "applies to random and latin-hypercube designs only (a grid has every combination)",
-                ))
-            }
+            (Method::Grid, Some(_)) => return Err(invalid(
+                path,
+                "design.samples",
+                "applies to random and latin-hypercube designs only (a grid has every combination)",
+            )),
             (Method::Grid, None) => 0,
             (_, Some(n)) if (1..=100_000).contains(&n) => n,
             (_, Some(n)) => {
@@ -361,11 +362,10 @@ impl Study {
 
     /// The face scenario of `case`, as the face runner reads it.
     pub fn scenario(&self, case: &super::Case) -> Result<FaceScenario, StudyError> {
-        let base: toml::Table =
-            toml::from_str(&self.base_text).map_err(|e| StudyError::Parse {
-                path: self.base_path.clone(),
-                message: e.to_string().trim_end().to_string(),
-            })?;
+        let base: toml::Table = toml::from_str(&self.base_text).map_err(|e| StudyError::Parse {
+            path: self.base_path.clone(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
         self.scenario_checked(&base, case)
     }
 
@@ -377,7 +377,11 @@ impl Study {
         let mut table = base.clone();
         for (key, value) in &case.params {
             set_dotted(&mut table, key, value.clone()).map_err(|m| {
-                invalid(&self.source, key, format!("cannot be set in the base scenario: {m}"))
+                invalid(
+                    &self.source,
+                    key,
+                    format!("cannot be set in the base scenario: {m}"),
+                )
             })?;
         }
         table.insert("seed".into(), toml::Value::Integer(case.seed as i64));
@@ -389,11 +393,27 @@ impl Study {
             path: self.base_path.clone(),
             message: e.to_string(),
         })?;
-        FaceScenario::from_toml(&text, &self.base_path).map_err(|e| StudyError::Case {
-            path: self.source.clone(),
-            case: case.id,
-            params: case.describe(),
-            source: e,
+        FaceScenario::from_toml(&text, &self.base_path).map_err(|e| match e {
+            // The parser's line and column point into the case's generated text, not the base
+            // file: keep only what it says is wrong (the case's values name the key).
+            crate::scenario::ScenarioError::Parse { message, .. } => StudyError::CaseValue {
+                path: self.source.clone(),
+                case: case.id,
+                params: case.describe(),
+                message: message
+                    .lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .unwrap_or_default()
+                    .trim()
+                    .to_string(),
+            },
+            other => StudyError::Case {
+                path: self.source.clone(),
+                case: case.id,
+                params: case.describe(),
+                source: Box::new(other),
+            },
         })
     }
 }

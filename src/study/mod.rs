@@ -61,7 +61,19 @@ pub enum StudyError {
         /// Its parameters.
         params: String,
         /// What the face scenario said.
-        source: crate::scenario::ScenarioError,
+        source: Box<crate::scenario::ScenarioError>,
+    },
+    /// A case's value does not fit its key (wrong type, unknown key).
+    #[error("{path}: case {case} ({params}): {message}")]
+    CaseValue {
+        /// The study file.
+        path: PathBuf,
+        /// Case id.
+        case: u64,
+        /// Its parameters.
+        params: String,
+        /// What the scenario parser said.
+        message: String,
     },
     /// The results database.
     #[error("{path}: {message}")]

@@ -126,10 +126,15 @@ pub fn influence(rows: &[&CaseRow], key: &str, response: &str) -> Influence {
             (l, m.len(), gm)
         })
         .collect();
-    let between: f64 = gs.iter().map(|(_, k, gm)| *k as f64 * (gm - mean).powi(2)).sum();
-    let (lo, hi) = gs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), g| {
-        (a.min(g.2), b.max(g.2))
-    });
+    let between: f64 = gs
+        .iter()
+        .map(|(_, k, gm)| *k as f64 * (gm - mean).powi(2))
+        .sum();
+    let (lo, hi) = gs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), g| {
+            (a.min(g.2), b.max(g.2))
+        });
     Influence {
         key: key.to_string(),
         eta_squared: if total > 0.0 { between / total } else { 0.0 },
@@ -155,7 +160,12 @@ trait Figure {
         DB::ErrorType: 'static;
 }
 
-fn save(fig: &impl Figure, dir: &Path, stem: &str, files: &mut Vec<PathBuf>) -> Result<(), StudyError> {
+fn save(
+    fig: &impl Figure,
+    dir: &Path,
+    stem: &str,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), StudyError> {
     let size = (900, 560);
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
@@ -181,7 +191,9 @@ fn save(fig: &impl Figure, dir: &Path, stem: &str, files: &mut Vec<PathBuf>) -> 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
@@ -204,16 +216,33 @@ impl Figure for Scatter<'_> {
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let gs = groups(self.rows, self.key);
-        let numeric = self
+        // A few distinct values (a grid axis) are drawn as categories, evenly spaced and
+        // labelled exactly; many (a sampled axis) on a numeric axis.
+        let mut distinct: Vec<&str> = self
             .rows
             .iter()
-            .all(|r| r.param(self.key).and_then(|p| p.number).is_some());
-        let labels: Vec<String> = gs.iter().map(|g| g.0.clone()).collect();
+            .filter_map(|r| r.param(self.key).map(|p| p.value.as_str()))
+            .collect();
+        distinct.sort_unstable();
+        distinct.dedup();
+        let numeric = distinct.len() > 6
+            && self
+                .rows
+                .iter()
+                .all(|r| r.param(self.key).and_then(|p| p.number).is_some());
+        let labels: Vec<String> = if gs.len() == distinct.len() {
+            gs.iter().map(|g| g.0.clone()).collect()
+        } else {
+            distinct.iter().map(|d| d.to_string()).collect()
+        };
         let x_of = |r: &CaseRow| -> f64 {
             if numeric {
                 r.param(self.key).and_then(|p| p.number).unwrap_or(0.0)
             } else {
-                let v = r.param(self.key).map(|p| p.value.clone()).unwrap_or_default();
+                let v = r
+                    .param(self.key)
+                    .map(|p| p.value.clone())
+                    .unwrap_or_default();
                 labels.iter().position(|l| *l == v).unwrap_or(0) as f64
             }
         };
@@ -277,6 +306,7 @@ impl Figure for Scatter<'_> {
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperMiddle)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
@@ -302,7 +332,10 @@ impl Figure for ByController<'_> {
         let n = self.controllers.len();
         let mut chart = ChartBuilder::on(root)
             .caption(
-                format!("{} per controller (box: quartiles, whiskers: min–max)", self.response),
+                format!(
+                    "{} per controller (box: quartiles, whiskers: min–max)",
+                    self.response
+                ),
                 ("sans-serif", 20),
             )
             .margin(12)
@@ -314,7 +347,10 @@ impl Figure for ByController<'_> {
         let fmt = |x: &f64| {
             let k = x.round();
             if (x - k).abs() < 1e-6 && k >= 0.0 {
-                labels.get(k as usize).map(|s| s.to_uppercase()).unwrap_or_default()
+                labels
+                    .get(k as usize)
+                    .map(|s| s.to_uppercase())
+                    .unwrap_or_default()
             } else {
                 String::new()
             }
@@ -343,7 +379,10 @@ impl Figure for ByController<'_> {
             let (q1, q2, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
             let (lo, hi) = (v[0], v[v.len() - 1]);
             chart
-                .draw_series([Rectangle::new([(x - 0.2, q1), (x + 0.2, q3)], colour.mix(0.3).filled())])
+                .draw_series([Rectangle::new(
+                    [(x - 0.2, q1), (x + 0.2, q3)],
+                    colour.mix(0.3).filled(),
+                )])
                 .map_err(|e| e.to_string())?;
             chart
                 .draw_series([
@@ -367,8 +406,11 @@ impl Figure for ByController<'_> {
 
 /// The final face lines (offsets from the least-squares lines) of the best and worst cases.
 struct FaceLines {
-    lines: Vec<(String, Vec<(f64, f64)>, RGBColor)>,
+    lines: Vec<FaceLine>,
 }
+
+/// Legend, (support, offset [mm]) points, colour.
+type FaceLine = (String, Vec<(f64, f64)>, RGBColor);
 
 impl Figure for FaceLines {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
@@ -376,8 +418,15 @@ impl Figure for FaceLines {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let n = self.lines.iter().map(|l| l.1.len()).max().unwrap_or(1).max(2);
+        let n = self
+            .lines
+            .iter()
+            .map(|l| l.1.len())
+            .max()
+            .unwrap_or(1)
+            .max(2);
         let (y0, y1) = bounds(self.lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)));
+        let y1 = y1 + 0.45 * (y1 - y0); // room for the legend above the lines
         let mut chart = ChartBuilder::on(root)
             .caption(
                 "Face line after the last cycle: offset from the least-squares line",
@@ -400,10 +449,13 @@ impl Figure for FaceLines {
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
                 .map_err(|e| e.to_string())?
                 .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
@@ -419,13 +471,21 @@ fn slug(key: &str) -> String {
 }
 
 fn describe(r: &CaseRow) -> String {
-    let mut s: Vec<String> = r.params.iter().map(|p| format!("{} = {}", p.key, p.value)).collect();
+    let mut s: Vec<String> = r
+        .params
+        .iter()
+        .map(|p| format!("{} = {}", p.key, p.value))
+        .collect();
     s.push(format!("seed = {}", r.seed));
     s.join(", ")
 }
 
 /// Write the report of the study in `db` into `out` (`report.md`, `report.html`, plots).
-pub fn write_report(db: &ResultsDb, out: &Path, response: &str) -> Result<ReportSummary, StudyError> {
+pub fn write_report(
+    db: &ResultsDb,
+    out: &Path,
+    response: &str,
+) -> Result<ReportSummary, StudyError> {
     if !CASE_METRICS.contains(&response) {
         return Err(StudyError::Invalid {
             path: out.to_path_buf(),
@@ -453,11 +513,19 @@ pub fn write_report(db: &ResultsDb, out: &Path, response: &str) -> Result<Report
     ranking.sort_by(|a, b| b.eta_squared.total_cmp(&a.eta_squared));
     let best = ok
         .iter()
-        .min_by(|a, b| a.metric(response).unwrap_or(0.0).total_cmp(&b.metric(response).unwrap_or(0.0)))
+        .min_by(|a, b| {
+            a.metric(response)
+                .unwrap_or(0.0)
+                .total_cmp(&b.metric(response).unwrap_or(0.0))
+        })
         .copied();
     let worst = ok
         .iter()
-        .max_by(|a, b| a.metric(response).unwrap_or(0.0).total_cmp(&b.metric(response).unwrap_or(0.0)))
+        .max_by(|a, b| {
+            a.metric(response)
+                .unwrap_or(0.0)
+                .total_cmp(&b.metric(response).unwrap_or(0.0))
+        })
         .copied();
     let mut files = Vec::new();
     let mut figures: Vec<(String, String)> = Vec::new();
@@ -495,14 +563,33 @@ pub fn write_report(db: &ResultsDb, out: &Path, response: &str) -> Result<Report
         ] {
             if let Some(r) = row {
                 let off = db.offsets(r.id)?;
-                let bases = off.iter().enumerate().map(|(k, o)| (k as f64, o.0)).collect();
-                let pans = off.iter().enumerate().map(|(k, o)| (k as f64, o.1)).collect();
-                lines.push((format!("{label} (case {}): supports", r.id), bases, colours.0));
-                lines.push((format!("{label} (case {}): conveyor", r.id), pans, colours.1));
+                let bases = off
+                    .iter()
+                    .enumerate()
+                    .map(|(k, o)| (k as f64, o.0))
+                    .collect();
+                let pans = off
+                    .iter()
+                    .enumerate()
+                    .map(|(k, o)| (k as f64, o.1))
+                    .collect();
+                lines.push((
+                    format!("{label} (case {}): supports", r.id),
+                    bases,
+                    colours.0,
+                ));
+                lines.push((
+                    format!("{label} (case {}): conveyor", r.id),
+                    pans,
+                    colours.1,
+                ));
             }
         }
         save(&FaceLines { lines }, out, "face_lines", &mut files)?;
-        figures.push(("face lines of the best and the worst case".into(), "face_lines".into()));
+        figures.push((
+            "face lines of the best and the worst case".into(),
+            "face_lines".into(),
+        ));
     }
 
     // Markdown
@@ -537,7 +624,10 @@ pub fn write_report(db: &ResultsDb, out: &Path, response: &str) -> Result<Report
     }
     let _ = writeln!(md, "\n## Parameters ranked by influence\n");
     let _ = writeln!(md, "η²: share of the response's variance explained by the parameter's groups; range: max − min of the group means.\n");
-    let _ = writeln!(md, "| rank | parameter | η² | range of group means (mm) | group means (n) |");
+    let _ = writeln!(
+        md,
+        "| rank | parameter | η² | range of group means (mm) | group means (n) |"
+    );
     let _ = writeln!(md, "|---|---|---|---|---|");
     for (k, inf) in ranking.iter().enumerate() {
         let gs: Vec<String> = inf
@@ -583,13 +673,17 @@ pub fn write_report(db: &ResultsDb, out: &Path, response: &str) -> Result<Report
     }
     let _ = writeln!(md, "\n## Plots\n");
     for (title, stem) in &figures {
-        let _ = writeln!(md, "### {title}\n\n![{title}]({stem}.png)\n\n([SVG]({stem}.svg))\n");
+        let _ = writeln!(
+            md,
+            "### {title}\n\n![{title}]({stem}.png)\n\n([SVG]({stem}.svg))\n"
+        );
     }
     let md_path = out.join("report.md");
     std::fs::write(&md_path, &md).map_err(OutputError::io(&md_path))?;
     files.push(md_path);
     let html_path = out.join("report.html");
-    std::fs::write(&html_path, markdown_to_html(&study, &md)).map_err(OutputError::io(&html_path))?;
+    std::fs::write(&html_path, markdown_to_html(&study, &md))
+        .map_err(OutputError::io(&html_path))?;
     files.push(html_path);
     Ok(ReportSummary {
         study,
@@ -605,7 +699,9 @@ pub fn write_report(db: &ResultsDb, out: &Path, response: &str) -> Result<Report
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 fn inline(s: &str) -> String {
@@ -680,7 +776,12 @@ fn markdown_to_html(title: &str, md: &str) -> String {
         } else if let Some(rest) = t.strip_prefix("![") {
             if let Some((alt, src)) = rest.split_once("](") {
                 let src = src.trim_end_matches(')');
-                let _ = writeln!(h, "<p><img src=\"{}\" alt=\"{}\"></p>", escape(src), escape(alt));
+                let _ = writeln!(
+                    h,
+                    "<p><img src=\"{}\" alt=\"{}\"></p>",
+                    escape(src),
+                    escape(alt)
+                );
             }
         } else if t.starts_with("([SVG](") {
             let src = t.trim_start_matches("([SVG](").trim_end_matches("))");
