@@ -61,6 +61,9 @@ enum Command {
         /// host:port, or a rerun+http://…/proxy URL).
         #[arg(long, value_name = "ADDR", num_args = 0..=1)]
         connect: Option<Option<String>>,
+        /// Scripted viewer input for a windowed face run (see the renderer's script format).
+        #[arg(long, value_name = "FILE")]
+        script: Option<PathBuf>,
     },
     /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
     Paper {
@@ -142,6 +145,8 @@ enum Command {
     },
     /// Open the interactive viewer (falls back to a snapshot when there is no display).
     View {
+        /// Face scenario to simulate in the window (default: a synthetic demo face).
+        scenario: Option<PathBuf>,
         /// Draw a synthetic face of this many supports.
         #[arg(long, default_value_t = 30)]
         demo_supports: usize,
@@ -323,15 +328,19 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Run {
             scenario,
             out,
-            headless: _,
+            headless,
             controller,
             save,
             connect,
+            script,
         }) => {
             let log = save
                 .map(LogTarget::File)
                 .or(connect.map(LogTarget::Connect));
-            run_scenario(scenario, out, controller.map(Into::into), log)?
+            // A face run opens the window when a display is present, unless told to run
+            // headless or asked for a rerun log (which the headless run writes).
+            let window = (!headless && log.is_none()).then_some(script);
+            run_scenario(scenario, out, controller.map(Into::into), log, window)?
         }
         Some(Command::Paper { out }) => paper(out)?,
         Some(Command::RigEmulator {
@@ -414,7 +423,7 @@ fn run(cli: Cli) -> Result<()> {
                     json,
                 },
         }) => bench_face(supports, &variant, &mode, seconds, friction_dir, json)?,
-        None => run_scenario(None, PathBuf::from("out/run"), None, None)?,
+        None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None))?,
         Some(Command::Snapshot {
             scenario,
             demo_supports,
@@ -445,13 +454,22 @@ fn run(cli: Cli) -> Result<()> {
             eprintln!("wrote {}", out.display());
         }
         Some(Command::View {
+            scenario,
             demo_supports,
             script,
             size,
             camera,
             headless_out,
             msaa,
-        }) => view(demo_supports, script, size, camera, headless_out, msaa)?,
+        }) => view(
+            scenario,
+            demo_supports,
+            script,
+            size,
+            camera,
+            headless_out,
+            msaa,
+        )?,
         Some(Command::Bench {
             what:
                 BenchWhat::Render {
@@ -474,7 +492,29 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
+/// A face scenario's simulation as the viewer's source, with its overview camera.
+fn face_source(
+    path: &std::path::Path,
+    controller: Option<ControllerKind>,
+) -> Result<(Box<dyn render::SceneSource>, CameraSpec, String)> {
+    let mut cfg = facetwin::face::FaceScenario::load(path)
+        .with_context(|| format!("loading {}", path.display()))?;
+    if let Some(kind) = controller {
+        cfg.rams.controller_kind = kind;
+    }
+    let camera = facetwin::face::scene::overview_camera(cfg.supports);
+    let title = format!("facetwin — {}", cfg.name);
+    let sim = facetwin::face::FaceSim::new(cfg)
+        .with_context(|| format!("building {}", path.display()))?;
+    Ok((
+        Box::new(facetwin::face::scene::FaceScene::new(sim)),
+        camera,
+        title,
+    ))
+}
+
 fn view(
+    scenario: Option<PathBuf>,
     demo_supports: usize,
     script: Option<PathBuf>,
     size: (u32, u32),
@@ -486,14 +526,22 @@ fn view(
         .map(|p| render::read_script(&p))
         .transpose()
         .context("reading the script")?;
+    let (source, default_camera, title): (Box<dyn render::SceneSource>, _, _) = match &scenario {
+        Some(path) => face_source(path, None)?,
+        None => (
+            Box::new(DemoFace::new(demo_supports)),
+            CameraSpec::overview(demo_supports, SUPPORT_PITCH_M),
+            "facetwin — demo face".to_string(),
+        ),
+    };
     let opts = render::WindowOptions {
         size,
-        camera,
+        camera: Some(camera.unwrap_or(default_camera)),
         script,
         max_msaa_samples,
-        ..Default::default()
+        title,
     };
-    match render::try_open_window(Box::new(DemoFace::new(demo_supports)), opts) {
+    match render::try_open_window(source, opts) {
         Ok(outcome) => {
             println!(
                 "window closed after {} frames, {} script steps, selected {:?}, t = {:.2} s",
@@ -503,13 +551,19 @@ fn view(
         }
         Err(e) if e.is_no_display() => {
             eprintln!("{e}; rendering headless to {}", headless_out.display());
-            let camera =
-                camera.unwrap_or_else(|| CameraSpec::overview(demo_supports, SUPPORT_PITCH_M));
+            let (mut source, default_camera, _) = match &scenario {
+                Some(path) => face_source(path, None)?,
+                None => (
+                    Box::new(DemoFace::new(demo_supports)) as Box<dyn render::SceneSource>,
+                    CameraSpec::overview(demo_supports, SUPPORT_PITCH_M),
+                    String::new(),
+                ),
+            };
             render::snapshot(
-                &mut DemoFace::new(demo_supports),
+                source.as_mut(),
                 0.0,
                 size,
-                camera,
+                camera.unwrap_or(default_camera),
                 &headless_out,
             )
             .with_context(|| format!("snapshot to {}", headless_out.display()))
@@ -612,14 +666,53 @@ fn study(what: StudyWhat) -> Result<()> {
     Ok(())
 }
 
+/// `window`: open the viewer on a face scenario when a display is present (with this script).
 fn run_scenario(
     scenario: Option<PathBuf>,
     out: PathBuf,
     controller: Option<ControllerKind>,
     log: Option<LogTarget>,
+    window: Option<Option<PathBuf>>,
 ) -> Result<()> {
     let scenario = scenario.unwrap_or_else(facetwin::app::default_face_scenario);
     let face = facetwin::app::is_face_scenario(&scenario);
+    if let (true, Some(script)) = (face, window) {
+        if render::display_present() {
+            let script = script
+                .map(|p| render::read_script(&p))
+                .transpose()
+                .context("reading the script")?;
+            let (source, camera, title) = face_source(&scenario, controller)?;
+            let opts = render::WindowOptions {
+                camera: Some(camera),
+                script,
+                title,
+                ..Default::default()
+            };
+            match render::try_open_window(source, opts) {
+                Ok(outcome) => {
+                    println!(
+                        "window closed after {} frames at t = {:.2} s",
+                        outcome.frames, outcome.sim_time_s
+                    );
+                    if let Some(s) = &outcome.summary {
+                        println!("{s}");
+                    }
+                    if let Some(json) = &outcome.metrics_json {
+                        std::fs::create_dir_all(&out)
+                            .with_context(|| format!("creating {}", out.display()))?;
+                        let path = out.join("metrics.json");
+                        std::fs::write(&path, json)
+                            .with_context(|| format!("writing {}", path.display()))?;
+                        eprintln!("wrote {}", path.display());
+                    }
+                    return Ok(());
+                }
+                Err(e) if e.is_no_display() => eprintln!("{e}; running headless"),
+                Err(e) => return Err(e).context("viewer"),
+            }
+        }
+    }
     let log = log.or_else(|| face.then(|| LogTarget::File(out.join("run.rrd"))));
     let outcome = facetwin::app::run_any(&scenario, &out, controller, log.as_ref())
         .with_context(|| format!("running {}", scenario.display()))?;

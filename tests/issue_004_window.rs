@@ -134,3 +134,88 @@ fn without_a_display_the_viewer_falls_back_to_a_headless_picture() {
     assert!(err.contains("no display"), "no fallback notice in:\n{err}");
     assert!(png.exists(), "fallback picture not written");
 }
+
+#[test]
+fn run_opens_the_window_on_a_face_scenario_when_a_display_is_present() {
+    let has_display = ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()));
+    if !has_display {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must provide a display (Xvfb) for the window test"
+        );
+        eprintln!("skipped: no DISPLAY");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let script = dir.path().join("session.txt");
+    std::fs::write(&script, "wait 40\nselect 2\nkey C\nwait 5\nquit\n").expect("write script");
+    let face = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/face-small.toml"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .args(["run", face, "--script"])
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .output()
+        .expect("run facetwin run");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "exit {}\n{stdout}\n{stderr}",
+        out.status
+    );
+    assert!(
+        stdout.contains("window closed after "),
+        "no window session in:\n{stdout}\n{stderr}"
+    );
+    assert!(
+        stdout.contains("select 2 -> selected support 2"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("support 2 controller roc -> pi"),
+        "{stdout}"
+    );
+    // the twin ran in the window: the metrics of what was simulated are written
+    let metrics = std::fs::read_to_string(dir.path().join("out/metrics.json")).expect("metrics");
+    assert!(metrics.contains("\"supports\": 4"), "{metrics}");
+    assert!(metrics.contains("support 2 switched to pi"), "{metrics}");
+    // --headless runs without the window
+    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .args(["run", face, "--headless", "--out"])
+        .arg(dir.path().join("headless"))
+        .output()
+        .expect("run facetwin run --headless");
+    assert!(out.status.success());
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("window closed"));
+    assert!(dir.path().join("headless/run.rrd").is_file());
+}
+
+#[test]
+fn view_of_a_face_scenario_without_a_display_writes_its_picture() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let png = dir.path().join("face.png");
+    let face = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/face-small.toml"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .args(["view", face, "--size", "320x200", "--headless-out"])
+        .arg(&png)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run facetwin view");
+    let err = String::from_utf8_lossy(&out.stderr);
+    if err.contains("no graphics adapter") && std::env::var_os("CI").is_none() {
+        eprintln!("skipped: no graphics adapter");
+        return;
+    }
+    assert!(out.status.success(), "exit {}\nstderr:\n{err}", out.status);
+    assert!(png.is_file() && std::fs::metadata(&png).unwrap().len() > 1000);
+}

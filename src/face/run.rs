@@ -280,6 +280,28 @@ impl FaceSim {
         ));
     }
 
+    /// Start one more shearer pass once the cycles asked for have finished (the viewer's
+    /// "start an advance" key); the time limit moves on by `max_duration_s`. Returns false
+    /// while a cycle is still running or after 20 cycles.
+    pub fn start_another_cycle(&mut self) -> bool {
+        if !self.done || self.cfg.advance.cycles >= 20 {
+            return false;
+        }
+        self.cfg.advance.cycles += 1;
+        self.cfg.max_duration_s += self.time_s();
+        self.done = false;
+        let first_y = self.face.supports[self.cfg.advance.first_support].y_m;
+        let done = self.sequencer.cycles_done;
+        self.sequencer = Sequencer::new(&self.cfg.advance, self.time_s(), first_y - 0.5 * PITCH_M);
+        self.sequencer.cycles_done = done;
+        self.events.push(format!(
+            "{:.3} s: cycle {} started",
+            self.time_s(),
+            done + 1
+        ));
+        true
+    }
+
     /// Simulated time [s].
     pub fn time_s(&self) -> f64 {
         self.step as f64 * self.cfg.physics_dt_s

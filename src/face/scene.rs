@@ -198,4 +198,16 @@ impl SceneSource for FaceScene {
     fn set_controller(&mut self, i: usize, controller: ControllerKind) {
         self.sim.set_controller(i, controller);
     }
+
+    fn start_advance(&mut self) {
+        self.sim.start_another_cycle();
+    }
+
+    fn summary(&self) -> Option<String> {
+        Some(super::report::summary(&self.sim.metrics()))
+    }
+
+    fn metrics_json(&self) -> Option<String> {
+        serde_json::to_string_pretty(&self.sim.metrics()).ok()
+    }
 }

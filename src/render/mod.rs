@@ -35,4 +35,4 @@ pub use renderer::{InstanceStyle, SceneRenderer, DEPTH_FORMAT, MSAA_SAMPLES};
 pub use scene::{Instance, Line, RenderScene, SceneSource, Shape, ShapeKind, SupportInfo, NO_PICK};
 pub use script::{parse_script, read_script, ScriptStep};
 pub use snapshot::{advance_to, render_image, snapshot, write_png};
-pub use window::{try_open_window, WindowOptions, WindowOutcome};
+pub use window::{display_present, try_open_window, WindowOptions, WindowOutcome};

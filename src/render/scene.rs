@@ -135,4 +135,12 @@ pub trait SceneSource {
     fn set_controller(&mut self, _i: usize, _controller: ControllerKind) {}
     /// Starts an advance sequence along the face.
     fn start_advance(&mut self) {}
+    /// A text summary of the results so far (printed when the window closes).
+    fn summary(&self) -> Option<String> {
+        None
+    }
+    /// The results so far as JSON (written as `metrics.json` when the window closes).
+    fn metrics_json(&self) -> Option<String> {
+        None
+    }
 }

@@ -70,6 +70,16 @@ pub struct WindowOutcome {
     pub selected: Option<usize>,
     /// Simulated time when it closed, s.
     pub sim_time_s: f64,
+    /// The source's summary of its results when the window closed.
+    pub summary: Option<String>,
+    /// The source's results as JSON when the window closed.
+    pub metrics_json: Option<String>,
+}
+
+/// Whether a display is named in the environment (`DISPLAY` or `WAYLAND_DISPLAY`).
+pub fn display_present() -> bool {
+    let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
+    set("DISPLAY") || set("WAYLAND_DISPLAY")
 }
 
 /// Opens the viewer on `source` and runs it until closed.
@@ -82,8 +92,7 @@ pub fn try_open_window(
     source: Box<dyn SceneSource>,
     opts: WindowOptions,
 ) -> Result<WindowOutcome, RenderError> {
-    let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
-    if !set("DISPLAY") && !set("WAYLAND_DISPLAY") {
+    if !display_present() {
         return Err(RenderError::NoDisplay(
             "neither DISPLAY nor WAYLAND_DISPLAY is set".to_string(),
         ));
@@ -101,6 +110,8 @@ pub fn try_open_window(
             actions_applied: app.actions_applied,
             selected: app.view.selected,
             sim_time_s: app.source.sim_time_s(),
+            summary: app.source.summary(),
+            metrics_json: app.source.metrics_json(),
         }),
     }
 }
