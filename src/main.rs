@@ -162,7 +162,7 @@ enum Command {
         /// Where the headless fallback writes its picture.
         #[arg(long, default_value = "out/view.png")]
         headless_out: PathBuf,
-        /// At most this many MSAA samples (default: 4 where supported).
+        /// At most this many MSAA samples (default: 4 on a GPU, 1 on a software adapter).
         #[arg(long)]
         msaa: Option<u32>,
     },
@@ -267,18 +267,22 @@ enum BenchWhat {
         #[arg(long, default_value_t = 10.0)]
         duration_s: f64,
     },
-    /// Offscreen frame times of the renderer on a synthetic face.
+    /// Offscreen frame times of the renderer on a synthetic face (or a face scenario's twin).
     Render {
         /// Supports on the face.
         #[arg(long, default_value_t = 150)]
         supports: usize,
+        /// Time the twin of this face scenario instead (with `supports` overriding its count):
+        /// each frame steps the simulation by 1/60 s and draws it.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Frames timed.
         #[arg(long, default_value_t = 120)]
         frames: usize,
         /// Frame size, WIDTHxHEIGHT px.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
-        /// At most this many MSAA samples (default: 4 where supported).
+        /// At most this many MSAA samples (default: 4 on a GPU, 1 on a software adapter).
         #[arg(long)]
         msaa: Option<u32>,
     },
@@ -474,17 +478,41 @@ fn run(cli: Cli) -> Result<()> {
             what:
                 BenchWhat::Render {
                     supports,
+                    scenario,
                     frames,
                     size,
                     msaa,
                 },
         }) => {
-            let camera = CameraSpec::overview(supports, SUPPORT_PITCH_M);
-            let times =
-                render::bench_render(&mut DemoFace::new(supports), size, frames, camera, msaa)
-                    .context("render benchmark")?;
+            let (mut source, camera, what): (Box<dyn render::SceneSource>, _, _) = match scenario {
+                Some(path) => {
+                    let text = std::fs::read_to_string(&path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    let mut table: toml::Table = text
+                        .parse()
+                        .with_context(|| format!("parsing {}", path.display()))?;
+                    table.insert("supports".into(), toml::Value::Integer(supports as i64));
+                    let cfg = facetwin::face::FaceScenario::from_toml(&table.to_string(), &path)
+                        .with_context(|| format!("{} with {supports} supports", path.display()))?;
+                    let camera = facetwin::face::scene::overview_camera(supports);
+                    let sim = facetwin::face::FaceSim::new(cfg)
+                        .with_context(|| format!("building {}", path.display()))?;
+                    (
+                        Box::new(facetwin::face::scene::FaceScene::new(sim)) as _,
+                        camera,
+                        format!("the {} twin", path.display()),
+                    )
+                }
+                None => (
+                    Box::new(DemoFace::new(supports)) as _,
+                    CameraSpec::overview(supports, SUPPORT_PITCH_M),
+                    "a synthetic face".to_string(),
+                ),
+            };
+            let times = render::bench_render(source.as_mut(), size, frames, camera, msaa)
+                .context("render benchmark")?;
             println!(
-                "bench render: {supports} supports at {}x{}: {times}",
+                "bench render: {supports} supports ({what}) at {}x{}: {times}",
                 size.0, size.1
             );
         }
