@@ -33,6 +33,12 @@ pub enum AppError {
     /// The run log could not be opened or written.
     #[error(transparent)]
     Log(#[from] LogError),
+    /// The twin backend could not be built.
+    #[error(transparent)]
+    TwinBackend(#[from] crate::backend::twin::TwinBackendError),
+    /// The twin backend stopped a run.
+    #[error("{0}")]
+    Twin(String),
 }
 
 /// What `facetwin run` ran.
@@ -159,6 +165,53 @@ pub fn run_scenario(
         }
     }
     result
+}
+
+/// `facetwin run <scenario> --twin <face>`: the scenario's controllers drive the rams of
+/// `supports` (empty: the middle two) of the face's rapier twin through the backend trait
+/// ([`crate::backend::TwinBackend`]), with the same loop, outputs and log as a plant run.
+pub fn run_scenario_on_twin(
+    scenario: &Path,
+    face: &Path,
+    supports: &[usize],
+    out: &Path,
+    controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
+) -> Result<RunMetrics, AppError> {
+    let mut s = Scenario::load(scenario)?;
+    if let Some(kind) = controller {
+        s.controller_kind = kind;
+    }
+    let face_cfg = FaceScenario::load(face)?;
+    let mut twin = crate::backend::TwinBackend::new(face_cfg, &s, supports)?;
+    let logger = open_logger(log)?;
+    let mut controllers = s.build_controllers();
+    let mut clock = crate::backend::SimulatedClock {
+        period_s: s.control_period_s,
+    };
+    let outcome = sim::run_loop(
+        &sim::LoopSettings::from_scenario(&s),
+        &mut twin,
+        &mut controllers,
+        &mut clock,
+        None,
+        &mut sim::NoSink,
+    );
+    let m = metrics::compute(&outcome.recording, &s.name, s.controller_kind.as_str());
+    if let Some(logger) = &logger {
+        recording_log::log_recording(logger, &outcome.recording, &s.name)?;
+    }
+    output::write_run(out, &outcome.recording, &m)?;
+    if let Some(logger) = logger {
+        logger.flush_and_close()?;
+    }
+    if let Some((k, t, reason)) = outcome.trip {
+        return Err(AppError::Twin(format!(
+            "the twin stopped at sample {k} (t = {t:.3} s): {reason}; results up to there are in {}",
+            out.display()
+        )));
+    }
+    Ok(m)
 }
 
 fn simulate_and_write(

@@ -64,6 +64,13 @@ enum Command {
         /// Scripted viewer input for a windowed face run (see the renderer's script format).
         #[arg(long, value_name = "FILE")]
         script: Option<PathBuf>,
+        /// Drive a cylinder scenario's cylinders on the rapier twin instead of the standalone
+        /// plant: the rams of lowered supports of this face scenario (default face-30.toml).
+        #[arg(long, value_name = "FACE", num_args = 0..=1)]
+        twin: Option<Option<PathBuf>>,
+        /// Which supports' rams the twin drives (comma-separated; default the middle ones).
+        #[arg(long, value_name = "I,J,…", value_delimiter = ',', requires = "twin")]
+        twin_supports: Vec<usize>,
     },
     /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
     Paper {
@@ -98,6 +105,13 @@ enum Command {
         /// Stop after this many seconds (default: at Ctrl-C).
         #[arg(long)]
         duration_s: Option<f64>,
+        /// Serve the rapier twin of this face scenario (default face-30.toml) instead of the
+        /// standalone plant: the rams of lowered supports are the rig's cylinders.
+        #[arg(long, value_name = "FACE", num_args = 0..=1)]
+        twin: Option<Option<PathBuf>>,
+        /// Which supports' rams the twin serves (comma-separated; default the middle ones).
+        #[arg(long, value_name = "I,J,…", value_delimiter = ',', requires = "twin")]
+        twin_supports: Vec<usize>,
     },
     /// Run PI or ROC against a rig over Modbus TCP; without --arm it only reads and reports.
     Rig {
@@ -337,10 +351,34 @@ fn run(cli: Cli) -> Result<()> {
             save,
             connect,
             script,
+            twin,
+            twin_supports,
         }) => {
             let log = save
                 .map(LogTarget::File)
                 .or(connect.map(LogTarget::Connect));
+            if let Some(face) = twin {
+                let scenario = scenario.context("--twin needs a cylinder scenario")?;
+                let face = face.unwrap_or_else(facetwin::app::default_face_scenario);
+                let m = facetwin::app::run_scenario_on_twin(
+                    &scenario,
+                    &face,
+                    &twin_supports,
+                    &out,
+                    controller.map(Into::into),
+                    log.as_ref(),
+                )
+                .with_context(|| {
+                    format!(
+                        "running {} on the {} twin",
+                        scenario.display(),
+                        face.display()
+                    )
+                })?;
+                println!("{}", serde_json::to_string_pretty(&m)?);
+                eprintln!("wrote {}", out.display());
+                return Ok(());
+            }
             // A face run opens the window when a display is present, unless told to run
             // headless or asked for a rerun log (which the headless run writes).
             let window = (!headless && log.is_none()).then_some(script);
@@ -356,6 +394,8 @@ fn run(cli: Cli) -> Result<()> {
             latency_ms,
             faults,
             duration_s,
+            twin,
+            twin_supports,
         }) => {
             let opts = rig::EmulatorOptions {
                 map,
@@ -366,6 +406,8 @@ fn run(cli: Cli) -> Result<()> {
                 latency_s: latency_ms * 1e-3,
                 faults,
                 duration_s,
+                twin: twin.map(|f| f.unwrap_or_else(facetwin::app::default_face_scenario)),
+                twin_supports,
             };
             rig::run_emulator(&opts, |addr| {
                 eprintln!("rig emulator serving {} on {addr}", opts.map.display());

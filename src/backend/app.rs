@@ -7,7 +7,7 @@ use super::modbus::{
     ChannelMap, Clocking, DaqModel, Emulator, EmulatorConfig, Fault, MapError, ModbusBackend,
 };
 use super::watchdog::{TripReason, Watchdog};
-use super::{Backend, BackendError, Pacer, PlantBackend, SimulatedClock};
+use super::{Backend, BackendError, Pacer, PlantBackend, SimulatedClock, TwinBackend};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::scenario::{ControllerKind, NoiseKind, Scenario, ScenarioError};
@@ -65,6 +65,9 @@ pub enum RigError {
         /// Output folder.
         out: String,
     },
+    /// The twin could not be built as the emulated rig.
+    #[error("twin: {0}")]
+    Twin(String),
 }
 
 /// Options of `facetwin rig`.
@@ -266,6 +269,46 @@ pub fn in_process_reference(map: &ChannelMap, scenario: &Scenario) -> sim::Recor
     .recording
 }
 
+/// The rapier twin of `face` as an emulated rig's plant for `scenario`: its sensor noise, no
+/// quantisation (the map's encoding quantises) and no computation delay.
+pub fn twin_plant(
+    face: &Path,
+    scenario: &Scenario,
+    supports: &[usize],
+) -> Result<TwinBackend, RigError> {
+    let mut s = scenario.clone();
+    s.sensor.quantisation_m = 0.0;
+    s.computation_delay_samples = 0;
+    let cfg = crate::face::FaceScenario::load(face)?;
+    TwinBackend::new(cfg, &s, supports).map_err(|e| RigError::Twin(e.to_string()))
+}
+
+/// [`in_process_reference`] on the rapier twin: what a lockstep emulator serving the same
+/// twin should reproduce.
+pub fn in_process_twin_reference(
+    map: &ChannelMap,
+    scenario: &Scenario,
+    face: &Path,
+    supports: &[usize],
+) -> Result<sim::Recording, RigError> {
+    let twin = twin_plant(face, scenario, supports)?;
+    let plant = DaqModel::new(twin, map.clone());
+    let mut backend = CommandLimiter::new(plant, map.valve_limits(), map.period_s);
+    let mut clock = SimulatedClock {
+        period_s: scenario.control_period_s,
+    };
+    let mut controllers = scenario.build_controllers();
+    Ok(sim::run_loop(
+        &LoopSettings::from_scenario(scenario),
+        &mut backend,
+        &mut controllers,
+        &mut clock,
+        None,
+        &mut NoSink,
+    )
+    .recording)
+}
+
 /// Write a rig run's logs into `out`: `timeseries.csv`, `metrics.json`, `loop_timing.csv`,
 /// and `trip.json` when it tripped.
 pub fn write_rig_logs(
@@ -358,6 +401,10 @@ pub struct EmulatorOptions {
     pub faults: Vec<Fault>,
     /// Stop after this long [s] (otherwise at Ctrl-C).
     pub duration_s: Option<f64>,
+    /// Serve the rapier twin of this face scenario instead of the standalone plant.
+    pub twin: Option<PathBuf>,
+    /// The twin's driven supports (empty: the middle ones).
+    pub twin_supports: Vec<usize>,
 }
 
 /// Build an emulator configuration from files.
@@ -394,7 +441,13 @@ pub fn run_emulator(
 ) -> Result<(), RigError> {
     let cfg = emulator_config(opts)?;
     let stop = ctrl_c_flag();
-    let emulator = Emulator::start(cfg)?;
+    let emulator = match &opts.twin {
+        Some(face) => {
+            let twin = twin_plant(face, &cfg.scenario, &opts.twin_supports)?;
+            Emulator::start_with_plant(cfg, Box::new(twin))?
+        }
+        None => Emulator::start(cfg)?,
+    };
     on_ready(emulator.addr());
     let start = std::time::Instant::now();
     while !stop.load(Ordering::SeqCst)

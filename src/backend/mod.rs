@@ -1,8 +1,8 @@
 //! Backends: what the run loop drives. A backend reads the rod positions (and the chamber
 //! pressures where sensors are fitted) with a timestamp, takes one valve command per cylinder,
 //! and can be armed and disarmed. The standalone hydraulic plant ([`plant::PlantBackend`]), a
-//! real DAQ over Modbus TCP ([`modbus::ModbusBackend`]) and — later — the rapier twin implement
-//! the same trait, so the run loop ([`crate::sim::run_loop`]) and the controllers never know
+//! real DAQ over Modbus TCP ([`modbus::ModbusBackend`]) and the rapier twin
+//! ([`twin::TwinBackend`]) implement the same trait, so the run loop ([`crate::sim::run_loop`]) and the controllers never know
 //! which one they drive.
 //!
 //! In the loop a backend serves the **measure** phase ([`Backend::read`]), the **actuate**
@@ -15,11 +15,13 @@ pub mod clock;
 pub mod limits;
 pub mod modbus;
 pub mod plant;
+pub mod twin;
 pub mod watchdog;
 
 pub use clock::{LoopTiming, Pacer, RealTimeClock, SimulatedClock};
 pub use limits::CommandLimiter;
 pub use plant::PlantBackend;
+pub use twin::TwinBackend;
 pub use watchdog::{TripReason, Watchdog, WatchdogConfig};
 
 use crate::hydraulics::ChamberPressures;

@@ -157,6 +157,9 @@ pub struct FaceSim {
     controller_kinds: Vec<crate::scenario::ControllerKind>,
     /// Per support (A_i [N], φ_i [rad]) of the ram disturbance.
     disturbance: Vec<(f64, f64)>,
+    /// Rams driven from outside (a backend): the valve command [V] instead of the controller's.
+    external_v: Vec<Option<f64>>,
+    external_lowered: Vec<bool>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -252,6 +255,8 @@ impl FaceSim {
             slipping: vec![false; n],
             controller_kinds: vec![cfg.rams.controller_kind; n],
             disturbance: draw_disturbance(&cfg),
+            external_v: vec![None; n],
+            external_lowered: vec![false; n],
             face,
             cfg,
         })
@@ -300,6 +305,51 @@ impl FaceSim {
             done + 1
         ));
         true
+    }
+
+    /// Hand support `i`'s ram to an outside driver ([`crate::backend::TwinBackend`]): from now
+    /// on its valve gets [`FaceSim::set_ram_command`]'s value instead of its controller's, and
+    /// the support is always simulated. `lowered`: lower its legs once set and keep them down
+    /// (base free on the floor, so the ram drags the support), else keep it set.
+    pub fn drive_externally(&mut self, i: usize, lowered: bool) {
+        if i < self.cfg.supports {
+            self.external_v[i] = Some(0.0);
+            self.external_lowered[i] = lowered;
+        }
+    }
+
+    /// The valve command [V] of an externally driven ram.
+    pub fn set_ram_command(&mut self, i: usize, command_v: f64) {
+        if let Some(u) = self.external_v.get_mut(i).and_then(Option::as_mut) {
+            *u = command_v;
+        }
+    }
+
+    /// Whether every externally driven support has reached its state (set, or lowered).
+    pub fn external_ready(&self) -> bool {
+        self.external_v
+            .iter()
+            .zip(&self.cycles)
+            .zip(&self.external_lowered)
+            .filter(|((u, _), _)| u.is_some())
+            .all(|((_, c), low)| {
+                if *low {
+                    c.phase == Phase::Pulling
+                } else {
+                    c.phase == Phase::Set
+                }
+            })
+    }
+
+    /// Ram `i`'s stroke [m] and its rate [m/s].
+    pub fn ram_stroke(&self, i: usize) -> (f64, f64) {
+        let r = self.face.supports[i].ram.state(&self.face.world.bodies);
+        (r.q_m, r.v_m_s)
+    }
+
+    /// Ram `i`'s chamber pressures.
+    pub fn ram_pressures(&self, i: usize) -> crate::hydraulics::ChamberPressures {
+        self.rams[i].pressures
     }
 
     /// Simulated time [s].
@@ -384,6 +434,7 @@ impl FaceSim {
         for (i, c) in self.cycles.iter().enumerate() {
             if matches!(c.phase, Phase::Lowering | Phase::Pulling)
                 || (c.phase == Phase::Setting && self.modes[i] != Mode::Frozen)
+                || self.external_v[i].is_some()
             {
                 window.push(i);
             }
@@ -464,6 +515,10 @@ impl FaceSim {
             }
             let phase = self.cycles[i].phase;
             let since = t_s - self.cycles[i].since_s;
+            if self.external_v[i].is_some() {
+                self.sequence_external(i, t_s);
+                continue;
+            }
             match phase {
                 Phase::Setting => {
                     if self.modes[i] != Mode::Full {
@@ -543,6 +598,43 @@ impl FaceSim {
             }
         }
         self.sequence_groups(t_s);
+    }
+
+    /// An externally driven support: set, then (if asked) lowered and left down, its ram
+    /// never under the face's own control.
+    fn sequence_external(&mut self, i: usize, t_s: f64) {
+        let legs_cfg = self.cfg.legs;
+        match self.cycles[i].phase {
+            Phase::Setting => {
+                let p = [
+                    self.legs[i][0].pressures.cap_pa,
+                    self.legs[i][1].pressures.cap_pa,
+                ];
+                let since = t_s - self.cycles[i].since_s;
+                if p.iter().all(|x| *x >= legs_cfg.set_pressure_pa * 0.999) || since > LEG_TIMEOUT_S
+                {
+                    self.cycles[i].enter(Phase::Set, t_s);
+                }
+            }
+            Phase::Set if self.external_lowered[i] => {
+                let legs = self.leg_states(i);
+                self.cycles[i].legs_at_lowering_m = [legs[0].q_m, legs[1].q_m];
+                self.cycles[i].enter(Phase::Lowering, t_s);
+            }
+            Phase::Lowering => {
+                let legs = self.leg_states(i);
+                let down = legs
+                    .iter()
+                    .zip(self.cycles[i].legs_at_lowering_m)
+                    .all(|(s, q0)| q0 - s.q_m >= legs_cfg.lower_distance_m);
+                if down || t_s - self.cycles[i].since_s > LEG_TIMEOUT_S {
+                    // "Pulling" with no reference: down, ungripped, the ram driven from outside.
+                    self.cycles[i].reference = None;
+                    self.cycles[i].enter(Phase::Pulling, t_s);
+                }
+            }
+            _ => {}
+        }
     }
 
     fn group_set(&self, g: usize) -> bool {
@@ -736,6 +828,9 @@ impl FaceSim {
                     st.sum_sq += e * e;
                     st.n += 1;
                 }
+            }
+            if let Some(u) = self.external_v[i] {
+                command = u;
             }
             self.ram_command_v[i] = command;
             let (amplitude_n, phase_rad) = self.disturbance[i];

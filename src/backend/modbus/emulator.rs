@@ -1,5 +1,6 @@
 //! The rig emulator: a Modbus TCP server that serves a channel map from a simulated rig (the
-//! standalone plant; a twin backend slots in the same way), for commissioning and for CI.
+//! standalone plant, or the rapier twin through [`Emulator::start_with_plant`]), for
+//! commissioning and for CI.
 //!
 //! Each plant step of T = the map's `period_s`:
 //! 1. u_i = the valve register of cylinder i decoded to volts, or 0 V (safe) when the enable
@@ -128,7 +129,7 @@ impl Bank {
 
 struct State {
     map: ChannelMap,
-    plant: PlantBackend,
+    plant: Box<dyn Backend>,
     readings: Readings,
     bank: Bank,
     t_s: f64,
@@ -415,7 +416,27 @@ impl Emulator {
     /// Bind and start serving (the server and, when free-running, the plant clock run on
     /// their own threads).
     pub fn start(cfg: EmulatorConfig) -> Result<Self, EmulatorError> {
+        let mut scenario = cfg.scenario.clone();
+        scenario.sensor.quantisation_m = 0.0;
+        scenario.computation_delay_samples = 0;
+        let plant = Box::new(PlantBackend::from_scenario(&scenario));
+        Self::start_with_plant(cfg, plant)
+    }
+
+    /// As [`Emulator::start`], serving `plant` (any simulated backend, e.g. the rapier twin,
+    /// [`crate::backend::TwinBackend`]) instead of the scenario's standalone plant. Its sensor
+    /// should not quantise (the map's encoding does) and it should add no computation delay.
+    pub fn start_with_plant(
+        cfg: EmulatorConfig,
+        plant: Box<dyn Backend>,
+    ) -> Result<Self, EmulatorError> {
         let n = cfg.map.cylinders();
+        if plant.cylinders() != n {
+            return Err(EmulatorError::Cylinders {
+                map: n,
+                scenario: plant.cylinders(),
+            });
+        }
         if cfg.scenario.cylinders != n {
             return Err(EmulatorError::Cylinders {
                 map: n,
@@ -429,11 +450,8 @@ impl Emulator {
         let listener = std::net::TcpListener::bind(cfg.listen).map_err(io)?;
         listener.set_nonblocking(true).map_err(io)?;
         let addr = listener.local_addr().map_err(io)?;
-        let mut scenario = cfg.scenario.clone();
-        scenario.sensor.quantisation_m = 0.0;
-        scenario.computation_delay_samples = 0;
         let mut state = State {
-            plant: PlantBackend::from_scenario(&scenario),
+            plant,
             readings: Readings::new(n),
             bank: Bank::new(),
             t_s: 0.0,
@@ -501,11 +519,8 @@ impl Emulator {
             } else {
                 vec![0.0; s.output_v.len()]
             },
-            positions_m: s
-                .plant
-                .plants()
-                .iter()
-                .map(|p| p.state.position_m)
+            positions_m: (0..s.plant.cylinders())
+                .map(|i| s.plant.truth(i, s.t_s).map_or(f64::NAN, |t| t.position_m))
                 .collect(),
             requests: s.requests,
             disconnected: s.disconnected,
