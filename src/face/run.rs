@@ -812,7 +812,7 @@ impl FaceSim {
         let done = self.sequencer.cycles_done as f64 * step;
         self.face
             .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
-        self.face.world.step();
+        self.face.step();
         self.step += 1;
     }
 

@@ -110,6 +110,8 @@ pub struct FaceWorld {
     /// The conveyor's drive frames at the two gate ends (kinematic, advanced with the snake),
     /// each with its y along the face and its starting x [m].
     pub drive_frames: [(RigidBodyHandle, f64, f64); 2],
+    /// A body that was simulated has been frozen since the last step (see [`FaceWorld::step`]).
+    frozen_since_step: bool,
 }
 
 /// Rapier settings for the face: friction solved in the biased pass too (without it resting
@@ -367,6 +369,7 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         world,
         supports,
         drive_frames: [(head, y_head, pan_x), (tail, y_tail, pan_x)],
+        frozen_since_step: false,
     })
 }
 
@@ -385,13 +388,60 @@ impl FaceWorld {
             let b = &mut self.world.bodies[*h];
             if b.body_type() != ty {
                 b.set_body_type(ty, true);
-                if !frozen {
+                if frozen {
+                    self.frozen_since_step = true;
+                } else {
                     b.set_linvel(Vector::ZERO, true);
                     b.set_angvel(Vector::ZERO, true);
                 }
             }
         }
         self.set_colliders_enabled(i, !frozen);
+    }
+
+    /// One rapier step, after taking the bodies frozen since the last step out of rapier's
+    /// active set.
+    ///
+    /// Rapier 0.36 keeps every awake body in one active set, and a body turned `Fixed` leaves
+    /// its island graph but stays in that set: every support that has once been simulated
+    /// leaves its bodies there for good. Each step then walks all of them (force and sleep
+    /// update, solver body buffers, pose and AABB write-back), and once more than half the
+    /// bodies are "active", the narrow phase and the joint selection fall back to scanning
+    /// every contact pair and every joint instead of the neighbourhood of the awake bodies —
+    /// per-step work proportional to the whole face rather than to the few simulated supports.
+    ///
+    /// The only way out of that set is to be disabled during a step. So the stale bodies
+    /// (those in the active set that are now fixed) are disabled, a zero-length step applies
+    /// that (it integrates nothing: user changes and contact update only), and they are
+    /// enabled again; still fixed, they do not re-enter the active set. Their joints are off
+    /// only during the zero-length step, so no simulated body ever loses an anchor.
+    pub fn step(&mut self) {
+        if std::mem::take(&mut self.frozen_since_step) {
+            self.evict_fixed_from_active_set();
+        }
+        self.world.step();
+    }
+
+    fn evict_fixed_from_active_set(&mut self) {
+        let w = &mut self.world;
+        let stale: Vec<RigidBodyHandle> = w
+            .islands
+            .active_bodies()
+            .filter(|h| w.bodies.get(*h).is_some_and(RigidBody::is_fixed))
+            .collect();
+        if stale.is_empty() {
+            return;
+        }
+        for h in &stale {
+            w.bodies[*h].set_enabled(false);
+        }
+        let dt = w.integration_parameters.dt;
+        w.integration_parameters.dt = 0.0;
+        w.step();
+        w.integration_parameters.dt = dt;
+        for h in &stale {
+            w.bodies[*h].set_enabled(true);
+        }
     }
 
     /// Put support `i`'s colliders into the collision pipeline or take them out. A frozen
