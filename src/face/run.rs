@@ -360,15 +360,21 @@ impl FaceSim {
             }
         }
         for (i, c) in self.cycles.iter().enumerate() {
-            if matches!(c.phase, Phase::Lowering | Phase::Pulling)
-                || (c.phase == Phase::Setting && self.modes[i] != Mode::Frozen)
-            {
+            if matches!(c.phase, Phase::Lowering | Phase::Pulling) {
                 window.push(i);
             }
         }
         for &i in &window {
             for j in i.saturating_sub(1)..=(i + 1).min(n - 1) {
                 m[j] = Mode::Full;
+            }
+        }
+        // A support still setting stays simulated until it is set, but does not keep its
+        // neighbours in: every support starts in `Setting`, so a setting support holding its
+        // neighbours would pull the whole face into the solver, one support per step.
+        for (i, c) in self.cycles.iter().enumerate() {
+            if c.phase == Phase::Setting && self.modes[i] != Mode::Frozen {
+                m[i] = Mode::Full;
             }
         }
         for (i, c) in self.cycles.iter().enumerate() {
