@@ -307,9 +307,13 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         order.sort_by(|a, b| names[*a].cmp(&names[*b]));
         let all = order.iter().map(|k| all[*k]).collect();
         let names = order.iter().map(|k| names[*k].clone()).collect();
+        // Each grip hangs on an anchor of its own rather than on the ground body: rapier finds
+        // the joints between the two bodies of every contact pair by walking one body's joint
+        // list, so N grips on the ground made each floor and roof contact cost O(N) per step.
+        let anchor = world.insert_body(RigidBodyBuilder::fixed());
         let grip = world
             .impulse_joints
-            .insert(ground, base, grip_joint(&world.bodies[base]), true);
+            .insert(anchor, base, grip_joint(&world.bodies[base]), true);
         if let Some(j) = world.impulse_joints.get_mut(grip, false) {
             j.data.set_enabled(false);
         }
