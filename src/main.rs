@@ -249,6 +249,22 @@ enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// The face twin's cost against the length of the face: the default face scenario built
+    /// with each N supports and stepped for the same simulated time (build timed apart).
+    FaceScaling {
+        /// Face lengths, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "30,300")]
+        supports: Vec<usize>,
+        /// Simulated seconds per face.
+        #[arg(long, default_value_t = 30.0)]
+        seconds: f64,
+        /// Face scenario to start from (default: the shipped face-30.toml).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Print only the JSON line.
+        #[arg(long)]
+        json: bool,
+    },
     /// The 200 Hz rig loop over loopback Modbus TCP against the emulator: period jitter and
     /// read→write latency.
     Rig {
@@ -414,6 +430,15 @@ fn run(cli: Cli) -> Result<()> {
                     json,
                 },
         }) => bench_face(supports, &variant, &mode, seconds, friction_dir, json)?,
+        Some(Command::Bench {
+            what:
+                BenchWhat::FaceScaling {
+                    supports,
+                    seconds,
+                    scenario,
+                    json,
+                },
+        }) => bench_face_scaling(supports, seconds, scenario, json)?,
         None => run_scenario(None, PathBuf::from("out/run"), None, None)?,
         Some(Command::Snapshot {
             scenario,
@@ -655,6 +680,26 @@ fn bench_face(
     let report = run_face_bench(&cfg).context("bench face")?;
     if !json {
         println!("{}", format_human(&report));
+    }
+    println!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
+
+fn bench_face_scaling(
+    supports: Vec<usize>,
+    sim_seconds: f64,
+    scenario: Option<PathBuf>,
+    json: bool,
+) -> Result<()> {
+    use facetwin::face::scaling::{format_scaling, run_face_scaling, FaceScalingConfig};
+    let cfg = FaceScalingConfig {
+        scenario: scenario.unwrap_or_else(facetwin::app::default_face_scenario),
+        supports,
+        sim_seconds,
+    };
+    let report = run_face_scaling(&cfg).context("bench face-scaling")?;
+    if !json {
+        println!("{}", format_scaling(&report));
     }
     println!("{}", serde_json::to_string(&report)?);
     Ok(())

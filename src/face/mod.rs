@@ -8,6 +8,7 @@ pub mod output;
 pub mod report;
 pub mod rerun_log;
 pub mod run;
+pub mod scaling;
 pub mod scene;
 pub mod straightness;
 pub mod world;
