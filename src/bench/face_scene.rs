@@ -2,9 +2,15 @@
 //! rams, built from boxes and joints as the engine-neutral scene description specifies.
 //!
 //! How the description maps onto rapier:
-//! * **Floor**: a fixed half-space z ≥ 0 with friction 1.0 and
-//!   [`CoefficientCombineRule::Multiply`], so a base–floor pair has exactly the base's µ_i and a
-//!   pan–floor pair the pan's 0.3.
+//! * **Floor**: the plane z = 0 as the top face of a fixed slab ([`floor_half_extents_m`],
+//!   10 m beyond the face's ends and either side of it, farther than any body gets) with
+//!   friction 1.0 and [`CoefficientCombineRule::Multiply`], so a base–floor pair has exactly the
+//!   base's µ_i and a pan–floor pair the pan's 0.3. A slab rather than rapier's half-space: a
+//!   half-space has an infinite extent, so rapier's contact recycling (keep a pair's contacts
+//!   while the relative pose moves less than 5 cm, bounded by translation + rotation × the
+//!   shapes' extent) never applied to a floor pair and every base and pan contact was
+//!   regenerated every step; its infinite bounding box also paired every canopy with the floor.
+//!   With the slab, the free variant at N = 300 steps ≈ 18 % faster, the held ≈ 27 %.
 //! * **Leg**: a [`PrismaticJoint`] along z between base and canopy. The leg force
 //!   `F = −K(q_leg − q_ref) − C·q̇_leg` is a *force element*: computed from the measured joint
 //!   coordinate each step and applied equal and opposite on canopy and base (not a joint motor,
@@ -290,8 +296,10 @@ fn build_scene(cfg: &FaceBenchConfig, friction: &[f64]) -> FaceScene {
     };
 
     let floor = world.insert_body(RigidBodyBuilder::fixed());
+    let [half_x, half_y, half_z] = floor_half_extents_m(cfg.supports);
     world.colliders.insert_with_parent(
-        ColliderBuilder::new(SharedShape::halfspace(Vector::Z))
+        ColliderBuilder::new(SharedShape::cuboid(half_x, half_y, half_z))
+            .translation(Vector::new(0.0, 0.0, -half_z))
             .friction(1.0)
             .friction_combine_rule(CoefficientCombineRule::Multiply)
             .restitution(0.0),
@@ -375,6 +383,12 @@ fn build_scene(cfg: &FaceBenchConfig, friction: &[f64]) -> FaceScene {
         units,
         x_shift_m,
     }
+}
+
+/// Half extents (x, y, z) of the floor slab under a face of `supports` units, m: 10 m beyond the
+/// end units along the face, ±10 m across it (bases and pans stay within −1.3…2.9 m), 1 m thick.
+fn floor_half_extents_m(supports: usize) -> [f32; 3] {
+    [(PITCH_M * supports as f64 / 2.0 + 10.0) as f32, 10.0, 0.5]
 }
 
 /// Leg anchor on the base: the canopy centre at q_leg = 0, base-local.
