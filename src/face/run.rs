@@ -433,7 +433,6 @@ impl FaceSim {
         }
         for (i, c) in self.cycles.iter().enumerate() {
             if matches!(c.phase, Phase::Lowering | Phase::Pulling)
-                || (c.phase == Phase::Setting && self.modes[i] != Mode::Frozen)
                 || self.external_v[i].is_some()
             {
                 window.push(i);
@@ -442,6 +441,14 @@ impl FaceSim {
         for &i in &window {
             for j in i.saturating_sub(1)..=(i + 1).min(n - 1) {
                 m[j] = Mode::Full;
+            }
+        }
+        // A support still setting stays simulated until it is set, but does not keep its
+        // neighbours in: every support starts in `Setting`, so a setting support holding its
+        // neighbours would pull the whole face into the solver, one support per step.
+        for (i, c) in self.cycles.iter().enumerate() {
+            if c.phase == Phase::Setting && self.modes[i] != Mode::Frozen {
+                m[i] = Mode::Full;
             }
         }
         for (i, c) in self.cycles.iter().enumerate() {
@@ -929,7 +936,7 @@ impl FaceSim {
         let done = self.sequencer.cycles_done as f64 * step;
         self.face
             .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
-        self.face.world.step();
+        self.face.step();
         self.step += 1;
     }
 
