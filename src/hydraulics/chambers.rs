@@ -1,7 +1,7 @@
 //! Chamber pressure dynamics of the asymmetric cylinder (paper eq 3) and the valve (x_v = k_v·u,
 //! optional first-order lag).
 
-use super::orifice::valve_flows_m3_s;
+use super::orifice::{port_roots, valve_flows_m3_s};
 use super::params::CylinderParams;
 
 /// Pressures in the two chambers [Pa].
@@ -48,6 +48,16 @@ impl ChamberPressures {
     }
 }
 
+/// Oil stiffness per chamber volume, (β/V1, β/V2) with V1 = V01 + A1·y, V2 = V02 − A2·y, at
+/// rod position `y_m` [m], in Pa/m³; one division serves both chambers
+/// (β/V1 = β·V2/(V1·V2), β/V2 = β·V1/(V1·V2)).
+#[inline]
+fn stiffness_per_volume(p: &CylinderParams, y_m: f64) -> (f64, f64) {
+    let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
+    let beta_over = p.bulk_modulus_pa / (v1 * v2);
+    (beta_over * v2, beta_over * v1)
+}
+
 /// Rates of change of the chamber pressures, eq 3 (modelling errors Δ1 = Δ2 = 0):
 ///
 /// dP1/dt = β/(V01 + A1·y)·(Q1 − A1·ẏ − C_t·(P1 − P2))
@@ -78,11 +88,9 @@ pub fn pressure_rates_pa_s(
         p.laminar_pressure_pa,
     );
     let leak = p.leakage_m3_per_s_pa * (pressures.cap_pa - pressures.rod_pa);
-    // one division for both chambers: β/V1 = β·V2/(V1·V2), β/V2 = β·V1/(V1·V2)
-    let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
-    let beta_over = p.bulk_modulus_pa / (v1 * v2);
-    let dp1 = beta_over * v2 * (q1 - p.piston_area_m2 * v_m_s - leak);
-    let dp2 = beta_over * v1 * (-q2 + p.annulus_area_m2 * v_m_s + leak);
+    let (beta_v1, beta_v2) = stiffness_per_volume(p, y_m);
+    let dp1 = beta_v1 * (q1 - p.piston_area_m2 * v_m_s - leak);
+    let dp2 = beta_v2 * (-q2 + p.annulus_area_m2 * v_m_s + leak);
     (dp1, dp2)
 }
 
@@ -120,7 +128,13 @@ impl Valve {
 /// `v_m_s`: the opening follows the saturated command `u_sat` with weight `lag_weight`
 /// ([`Valve::lag_weight`]), then the pressures take an explicit step of eq 3 and are held in
 /// [P_r, P_s]. Shared by the standalone plant and the engine-driven force element.
-#[inline]
+///
+/// The step is eq 3 as in [`pressure_rates_pa_s`], arranged for the chain of dependent
+/// operations from one sub-step to the next: with c_i = h·β/V_i and k = k_t·u_v,
+/// P1 ← P1 − c_1·(A1·ẏ + C_t·(P1 − P2)) + (c_1·k)·r_1 and
+/// P2 ← P2 + c_2·(A2·ẏ + C_t·(P1 − P2)) − (c_2·k)·r_2, so only one multiply and one add
+/// follow each square root r_i.
+#[inline(always)]
 pub fn substep_valve_and_chambers(
     p: &CylinderParams,
     y_m: f64,
@@ -131,10 +145,25 @@ pub fn substep_valve_and_chambers(
     (opening_v, pressures): (&mut f64, &mut ChamberPressures),
 ) {
     *opening_v += lag_weight * (u_sat - *opening_v);
-    let (dp1, dp2) = pressure_rates_pa_s(p, y_m, v_m_s, *opening_v, *pressures);
+    let u_v = *opening_v;
+    let (cap_pa, rod_pa) = (pressures.cap_pa, pressures.rod_pa);
+    let (r1, r2) = port_roots(
+        u_v,
+        cap_pa,
+        rod_pa,
+        p.supply_pressure_pa,
+        p.return_pressure_pa,
+        p.laminar_pressure_pa,
+    );
+    let (beta_v1, beta_v2) = stiffness_per_volume(p, y_m);
+    let (c1, c2) = (dt_s * beta_v1, dt_s * beta_v2);
+    let k = p.valve_gain_m3_per_s_v_sqrt_pa * u_v;
+    let leak = p.leakage_m3_per_s_pa * (cap_pa - rod_pa);
+    let cap_base = cap_pa - c1 * (p.piston_area_m2 * v_m_s + leak);
+    let rod_base = rod_pa + c2 * (p.annulus_area_m2 * v_m_s + leak);
     *pressures = ChamberPressures {
-        cap_pa: pressures.cap_pa + dt_s * dp1,
-        rod_pa: pressures.rod_pa + dt_s * dp2,
+        cap_pa: cap_base + (c1 * k) * r1,
+        rod_pa: rod_base - (c2 * k) * r2,
     }
     .clamped(p);
 }

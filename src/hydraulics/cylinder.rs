@@ -11,7 +11,7 @@
 
 use super::chambers::{pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, Valve};
 use super::params::CylinderParams;
-use crate::load::FrictionLoad;
+use crate::load::{fast_tanh, FrictionLoad};
 
 /// The plant's continuous state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,6 +24,31 @@ pub struct CylinderState {
     pub pressures: ChamberPressures,
     /// Valve opening (lagged command) [V].
     pub valve_opening_v: f64,
+}
+
+/// What a sub-step of length h needs beyond the state, fixed over an interval: divisions taken
+/// once instead of once per sub-step.
+#[derive(Debug, Clone, Copy)]
+struct RodConstants {
+    /// h [s].
+    dt_s: f64,
+    /// h/m [s/kg].
+    dt_over_mass_s_kg: f64,
+    /// 1/v_s of the friction's tanh [s/m].
+    inv_friction_velocity_s_m: f64,
+    /// [`Valve::lag_weight`] for h.
+    lag_weight: f64,
+}
+
+impl RodConstants {
+    fn new(p: &CylinderParams, load: &FrictionLoad, dt_s: f64) -> Self {
+        Self {
+            dt_s,
+            dt_over_mass_s_kg: dt_s / p.mass_kg,
+            inv_friction_velocity_s_m: 1.0 / load.friction_velocity_m_s,
+            lag_weight: Valve::lag_weight(p, dt_s),
+        }
+    }
 }
 
 /// A single cylinder with its parameters and state.
@@ -78,38 +103,43 @@ impl CylinderPlant {
             + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s)
     }
 
-    #[inline]
-    fn substep(
-        &mut self,
-        dt_s: f64,
-        u_sat: f64,
-        lag_weight: f64,
-        load: &FrictionLoad,
-        disturbance_n: f64,
-    ) {
-        let p = self.params;
-        let s = &mut self.state;
+    /// One sub-step (see the module doc for its order). `rod` holds the reciprocals the rod
+    /// equation needs, taken once per interval; the friction is −F_c·tanh(ẏ·(1/v_s)) as in
+    /// [`FrictionLoad::friction_force_n`].
+    #[inline(always)]
+    fn substep(&mut self, rod: &RodConstants, u_sat: f64, load: &FrictionLoad, disturbance_n: f64) {
+        let Self {
+            params: p,
+            state: s,
+        } = self;
+        let dt_s = rod.dt_s;
         substep_valve_and_chambers(
-            &p,
+            p,
             s.position_m,
             s.velocity_m_s,
             u_sat,
-            lag_weight,
+            rod.lag_weight,
             dt_s,
             (&mut s.valve_opening_v, &mut s.pressures),
         );
-        let a = self.net_force_n(load, disturbance_n) / p.mass_kg;
-        let s = &mut self.state;
-        s.velocity_m_s += dt_s * a;
+        let v = s.velocity_m_s;
+        // the friction (an exponential and a division) is the longest path from one velocity
+        // to the next, so it is added last
+        let friction_n = -load.friction_n * fast_tanh(v * rod.inv_friction_velocity_s_m);
+        let force_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * v
+            + disturbance_n
+            + Self::end_stop_force_n(p, s.position_m, v)
+            + friction_n;
+        s.velocity_m_s = v + rod.dt_over_mass_s_kg * force_n;
         s.position_m += dt_s * s.velocity_m_s;
     }
 
     /// One sub-step of `dt_s` from time `t_s` with the command `command_v` held.
     pub fn step(&mut self, t_s: f64, dt_s: f64, command_v: f64, load: &FrictionLoad) {
         let u = Valve::saturate(&self.params, command_v);
-        let w = Valve::lag_weight(&self.params, dt_s);
+        let rod = RodConstants::new(&self.params, load, dt_s);
         let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
-        self.substep(dt_s, u, w, load, d);
+        self.substep(&rod, u, load, d);
     }
 
     /// Integrate over `duration_s` in equal sub-steps of at most `substep_s`, the command held
@@ -125,11 +155,11 @@ impl CylinderPlant {
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         let u = Valve::saturate(&self.params, command_v);
-        let w = Valve::lag_weight(&self.params, h);
+        let rod = RodConstants::new(&self.params, load, h);
         let mut disturbance = load.disturbance_sampler(t_s, h);
         for _ in 0..n {
             let d = disturbance.next_n();
-            self.substep(h, u, w, load, d);
+            self.substep(&rod, u, load, d);
         }
     }
 

@@ -17,6 +17,32 @@ pub fn regularised_sqrt(dp_pa: f64, laminar_pa: f64) -> f64 {
     }
 }
 
+/// The regularised square roots (r_1, r_2) of the two metering drops of a critically lapped
+/// 4/3 valve at opening `u_v` [V] (eq 2 generalised to a non-zero return pressure):
+///
+/// u ≥ 0: r_1 = r(P_s − P1), r_2 = r(P2 − P_r);  u < 0: r_1 = r(P1 − P_r), r_2 = r(P_s − P2)
+///
+/// with r = [`regularised_sqrt`]. The port flows are Q1 = k_t·u·r_1 and Q2 = k_t·u·r_2. In √Pa.
+#[inline]
+pub fn port_roots(
+    u_v: f64,
+    cap_pa: f64,
+    rod_pa: f64,
+    supply_pa: f64,
+    return_pa: f64,
+    laminar_pa: f64,
+) -> (f64, f64) {
+    let (dp1, dp2) = if u_v >= 0.0 {
+        (supply_pa - cap_pa, rod_pa - return_pa)
+    } else {
+        (cap_pa - return_pa, supply_pa - rod_pa)
+    };
+    (
+        regularised_sqrt(dp1, laminar_pa),
+        regularised_sqrt(dp2, laminar_pa),
+    )
+}
+
 /// Port flows (Q1 into the cap side, Q2 out of the rod side) of a critically lapped 4/3 valve
 /// driven at `u_v` volts, eq 2 generalised to a non-zero return pressure:
 ///
@@ -34,16 +60,9 @@ pub fn valve_flows_m3_s(
     return_pa: f64,
     laminar_pa: f64,
 ) -> (f64, f64) {
-    let (dp1, dp2) = if u_v >= 0.0 {
-        (supply_pa - cap_pa, rod_pa - return_pa)
-    } else {
-        (cap_pa - return_pa, supply_pa - rod_pa)
-    };
+    let (r1, r2) = port_roots(u_v, cap_pa, rod_pa, supply_pa, return_pa, laminar_pa);
     let k = gain_m3_per_s_v_sqrt_pa * u_v;
-    (
-        k * regularised_sqrt(dp1, laminar_pa),
-        k * regularised_sqrt(dp2, laminar_pa),
-    )
+    (k * r1, k * r2)
 }
 
 #[cfg(test)]
