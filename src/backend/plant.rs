@@ -11,7 +11,7 @@
 //! Arming is a no-op: a simulated valve is always live.
 
 use super::{Backend, BackendError, PlantTruth, Readings};
-use crate::control::NominalModel;
+use crate::control::model::PreparedModel;
 use crate::hydraulics::CylinderPlant;
 use crate::load::FrictionLoad;
 use crate::scenario::Scenario;
@@ -28,7 +28,7 @@ pub struct PlantBackend {
     applied_v: Vec<f64>,
     delay_samples: usize,
     substep_s: f64,
-    model: NominalModel,
+    model: PreparedModel,
 }
 
 impl PlantBackend {
@@ -49,9 +49,7 @@ impl PlantBackend {
             applied_v: vec![0.0; n],
             delay_samples: delay,
             substep_s: scenario.plant_substep_s,
-            model: NominalModel {
-                params: scenario.plant,
-            },
+            model: PreparedModel::new(scenario.plant),
         }
     }
 

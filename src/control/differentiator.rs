@@ -17,6 +17,7 @@
 //! differentiator (τ^{n+1−i} scaling) where Euler loses one order per state. Each sample can be
 //! split into `substeps` internal steps with the measurement held.
 
+use super::signed_power::signed_power;
 use serde::Serialize;
 
 /// Highest supported order.
@@ -37,36 +38,12 @@ pub struct LevantDifferentiator {
     order: usize,
     z: [f64; MAX_ORDER + 1],
     scaled_gain: [f64; MAX_ORDER + 1],
+    /// τ^s/s! for s = 0 … n (the Taylor coefficients of the homogeneous discretisation).
+    taylor: [f64; MAX_ORDER + 1],
     step_s: f64,
     substeps: usize,
     discretisation: Discretisation,
     initialised: bool,
-}
-
-/// |x|^(num/den)·sign(x), with the common exponents done by square and cube roots.
-#[inline]
-fn signed_power(x: f64, num: usize, den: usize) -> f64 {
-    let a = x.abs();
-    let m = match (num, den) {
-        (0, _) => 1.0,
-        (1, 2) => a.sqrt(),
-        (2, 3) => {
-            let c = a.cbrt();
-            c * c
-        }
-        (3, 4) => {
-            let s = a.sqrt();
-            s * s.sqrt()
-        }
-        _ => a.powf(num as f64 / den as f64),
-    };
-    if x < 0.0 {
-        -m
-    } else if x > 0.0 {
-        m
-    } else {
-        0.0
-    }
 }
 
 impl LevantDifferentiator {
@@ -86,11 +63,21 @@ impl LevantDifferentiator {
             // line i carries L^{1/(n+1−i)}
             scaled_gain[i] = lambdas[i] * lipschitz.powf(1.0 / (order + 1 - i) as f64);
         }
+        let step_s = sample_period_s / substeps as f64;
+        let mut taylor = [0.0; MAX_ORDER + 1];
+        let mut coef = 1.0;
+        for (s, t) in taylor.iter_mut().enumerate() {
+            if s > 0 {
+                coef *= step_s / s as f64;
+            }
+            *t = coef;
+        }
         Self {
             order,
             z: [0.0; MAX_ORDER + 1],
             scaled_gain,
-            step_s: sample_period_s / substeps as f64,
+            taylor,
+            step_s,
             substeps,
             discretisation,
             initialised: false,
@@ -103,9 +90,9 @@ impl LevantDifferentiator {
         self.initialised = false;
     }
 
-    /// Start from a known state (z_0 … z_n).
+    /// Start from a known state (z_0 … z_n; values beyond z_n are ignored).
     pub fn set_state(&mut self, z: &[f64]) {
-        for (dst, src) in self.z.iter_mut().zip(z) {
+        for (dst, src) in self.z[..=self.order].iter_mut().zip(z) {
             *dst = *src;
         }
         self.initialised = true;
@@ -114,6 +101,11 @@ impl LevantDifferentiator {
     /// The estimates z_0 … z_n.
     pub fn estimates(&self) -> &[f64] {
         &self.z[..=self.order]
+    }
+
+    /// All MAX_ORDER + 1 state slots; those above the order hold zero.
+    pub fn state(&self) -> &[f64; MAX_ORDER + 1] {
+        &self.z
     }
 
     /// Feed one measurement `y` and advance by one sample period.
@@ -129,46 +121,41 @@ impl LevantDifferentiator {
         self.estimates()
     }
 
+    /// One internal step with the measurement `y` held; the order is made a constant so that
+    /// the lines unroll and each picks its power at compile time.
     #[inline]
     fn step(&mut self, y: f64) {
-        let n = self.order;
+        match self.order {
+            1 => self.step_order::<1>(y),
+            2 => self.step_order::<2>(y),
+            3 => self.step_order::<3>(y),
+            4 => self.step_order::<4>(y),
+            _ => self.step_order::<5>(y),
+        }
+    }
+
+    #[inline(always)]
+    fn step_order<const N: usize>(&mut self, y: f64) {
         let tau = self.step_s;
         let mut v = [0.0; MAX_ORDER + 1];
         let mut target = y;
-        for i in 0..n {
+        for i in 0..N {
             let err = self.z[i] - target;
-            v[i] = -self.scaled_gain[i] * signed_power(err, n - i, n + 1 - i) + self.z[i + 1];
+            v[i] = -self.scaled_gain[i] * signed_power(err, N - i, N + 1 - i) + self.z[i + 1];
             target = v[i];
         }
-        let err = self.z[n] - target;
-        v[n] = -self.scaled_gain[n] * signed_power(err, 0, 1);
+        let err = self.z[N] - target;
+        v[N] = -self.scaled_gain[N] * signed_power(err, 0, 1);
         let old = self.z;
-        for i in 0..=n {
+        let homogeneous = self.discretisation == Discretisation::Homogeneous;
+        for i in 0..=N {
             let mut next = old[i] + tau * v[i];
-            if self.discretisation == Discretisation::Homogeneous {
-                let mut coef = tau;
-                for s in 2..=(n - i) {
-                    coef *= tau / s as f64;
-                    next += coef * old[i + s];
+            if homogeneous {
+                for s in 2..=(N - i) {
+                    next += self.taylor[s] * old[i + s];
                 }
             }
             self.z[i] = next;
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn signed_power_matches_powf() {
-        for &x in &[-3.7f64, -0.01, 0.0, 0.2, 5.0] {
-            for &(n, d) in &[(1usize, 2usize), (2, 3), (3, 4), (4, 5)] {
-                let want = x.abs().powf(n as f64 / d as f64) * f64::signum(x);
-                let want = if x == 0.0 { 0.0 } else { want };
-                assert!((signed_power(x, n, d) - want).abs() < 1e-12);
-            }
         }
     }
 }

@@ -44,37 +44,158 @@ pub struct NominalModel {
 }
 
 impl NominalModel {
-    /// Inferred chamber pressures (P1, P2) [Pa] for position `y_m`, velocity, acceleration and
-    /// the direction of the valve command.
-    #[inline]
+    /// The model with its constant factors worked out once, for evaluation every sample.
+    pub fn prepare(&self) -> PreparedModel {
+        PreparedModel::new(self.params)
+    }
+
+    /// Inferred chamber pressures (P1, P2) [Pa] for the velocity `v_m_s`, the acceleration
+    /// `a_m_s2` and the direction of the valve command.
     pub fn inferred_pressures_pa(
         &self,
         v_m_s: f64,
         a_m_s2: f64,
         command_positive: bool,
     ) -> (f64, f64) {
-        let p = &self.params;
-        let n = p.area_ratio();
-        let n2 = n * n;
-        let (a1, a2) = (p.piston_area_m2, p.annulus_area_m2);
-        let force_n = p.mass_kg * a_m_s2 + p.viscous_damping_n_s_per_m * v_m_s;
-        let (ps, pr) = (p.supply_pressure_pa, p.return_pressure_pa);
-        let p1 = if command_positive {
-            (force_n + a2 * pr + a2 * n2 * ps) / (a1 + a2 * n2)
-        } else {
-            (force_n + a2 * ps + a2 * n2 * pr) / (a1 + a2 * n2)
-        }
-        .clamp(pr, ps);
-        let p2 = ((a1 * p1 - force_n) / a2).clamp(pr, ps);
-        (p1, p2)
+        let m = self.prepare();
+        m.pressures_for_force_pa(m.hydraulic_force_n(v_m_s, a_m_s2), command_positive)
     }
 
     /// f_1, f_2, f_3 and H at position `y_m`, velocity `v_m_s`, acceleration `a_m_s2`, for a
+    /// command of sign `command_positive` (see [`PreparedModel::terms`]).
+    pub fn terms(&self, y_m: f64, v_m_s: f64, a_m_s2: f64, command_positive: bool) -> ModelTerms {
+        self.prepare().terms(y_m, v_m_s, a_m_s2, command_positive)
+    }
+
+    /// The part of the jerk the model does not explain (see
+    /// [`PreparedModel::lumped_disturbance_m_s3`]).
+    pub fn lumped_disturbance_m_s3(
+        &self,
+        y: f64,
+        v: f64,
+        a: f64,
+        jerk: f64,
+        command_v: f64,
+    ) -> f64 {
+        self.prepare()
+            .lumped_disturbance_m_s3(y, v, a, jerk, command_v)
+    }
+}
+
+/// The direction-independent part of eq 10 at one state (f_2, f_3 and the factors of g_1, g_3),
+/// and the hydraulic force F̂ = m·(z_3 + B·z_2) the pressures are inferred from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateTerms {
+    /// f_2 [1/s²].
+    pub f2: f64,
+    /// f_3 [1/s].
+    pub f3: f64,
+    /// F̂ [N].
+    pub force_n: f64,
+    /// g_3 [m/(s³·Pa)].
+    g3: f64,
+    /// 1/V1 [1/m³].
+    inv_v1: f64,
+    /// 1/V2 [1/m³].
+    inv_v2: f64,
+}
+
+impl StateTerms {
+    /// H = −g_3·(P1 − P2) [m/s³] for the inferred pressures `(p1, p2)` [Pa].
+    #[inline]
+    pub fn h(&self, (p1, p2): (f64, f64)) -> f64 {
+        -self.g3 * (p1 - p2)
+    }
+}
+
+/// A [`NominalModel`] with the quotients of its parameters taken once: the model's equations
+/// (module doc) evaluated with multiplications where the parameters alone are divided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedModel {
+    params: CylinderParams,
+    /// n² = (A2/A1)².
+    n2: f64,
+    /// 1/(A1 + A2·n²) [1/m²].
+    inv_split_m2: f64,
+    /// 1/A2 [1/m²].
+    inv_a2_m2: f64,
+    /// β_e/m [Pa/kg].
+    beta_m: f64,
+    /// k_t·β_e/m.
+    gain_beta_m: f64,
+    /// β_e·C_t/m.
+    leak_beta_m: f64,
+    /// f_3 = −b/m [1/s].
+    f3: f64,
+}
+
+impl PreparedModel {
+    /// The prepared form of the nominal parameters `params`.
+    pub fn new(params: CylinderParams) -> Self {
+        let p = &params;
+        let n = p.area_ratio();
+        let n2 = n * n;
+        let beta_m = p.bulk_modulus_pa / p.mass_kg;
+        Self {
+            params,
+            n2,
+            inv_split_m2: 1.0 / (p.piston_area_m2 + p.annulus_area_m2 * n2),
+            inv_a2_m2: 1.0 / p.annulus_area_m2,
+            beta_m,
+            gain_beta_m: p.valve_gain_m3_per_s_v_sqrt_pa * beta_m,
+            leak_beta_m: beta_m * p.leakage_m3_per_s_pa,
+            f3: -p.viscous_damping_n_s_per_m / p.mass_kg,
+        }
+    }
+
+    /// F̂ = m·ÿ + b·ẏ [N] for velocity `v_m_s` and acceleration `a_m_s2`.
+    #[inline]
+    pub fn hydraulic_force_n(&self, v_m_s: f64, a_m_s2: f64) -> f64 {
+        let p = &self.params;
+        p.mass_kg * a_m_s2 + p.viscous_damping_n_s_per_m * v_m_s
+    }
+
+    /// (P1, P2) [Pa] that deliver the hydraulic force `force_n` [N] with the flow match of the
+    /// command's direction (the two linear relations of the module doc), held in [P_r, P_s].
+    #[inline]
+    pub fn pressures_for_force_pa(&self, force_n: f64, command_positive: bool) -> (f64, f64) {
+        let p = &self.params;
+        let (a1, a2, n2) = (p.piston_area_m2, p.annulus_area_m2, self.n2);
+        let (ps, pr) = (p.supply_pressure_pa, p.return_pressure_pa);
+        let p1 = if command_positive {
+            (force_n + a2 * pr + a2 * n2 * ps) * self.inv_split_m2
+        } else {
+            (force_n + a2 * ps + a2 * n2 * pr) * self.inv_split_m2
+        }
+        .clamp(pr, ps);
+        let p2 = ((a1 * p1 - force_n) * self.inv_a2_m2).clamp(pr, ps);
+        (p1, p2)
+    }
+
+    /// The direction-independent terms at position `y_m`, velocity `v_m_s`, acceleration
+    /// `a_m_s2`.
+    #[inline]
+    pub fn state_terms(&self, y_m: f64, v_m_s: f64, a_m_s2: f64) -> StateTerms {
+        let p = &self.params;
+        let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
+        let inv_v1v2 = 1.0 / (v1 * v2);
+        let (inv_v1, inv_v2) = (v2 * inv_v1v2, v1 * inv_v1v2);
+        let (a1, a2) = (p.piston_area_m2, p.annulus_area_m2);
+        StateTerms {
+            f2: -self.beta_m * (a1 * a1 * inv_v1 + a2 * a2 * inv_v2),
+            f3: self.f3,
+            force_n: self.hydraulic_force_n(v_m_s, a_m_s2),
+            g3: self.leak_beta_m * (a1 * inv_v1 + a2 * inv_v2),
+            inv_v1,
+            inv_v2,
+        }
+    }
+
+    /// f_1 [m/(s³·V)] (> 0) at the state of `st` with the inferred pressures `(p1, p2)` of a
     /// command of sign `command_positive`.
     #[inline]
-    pub fn terms(&self, y_m: f64, v_m_s: f64, a_m_s2: f64, command_positive: bool) -> ModelTerms {
+    pub fn valve_term(&self, st: &StateTerms, (p1, p2): (f64, f64), command_positive: bool) -> f64 {
         let p = &self.params;
-        let (p1, p2) = self.inferred_pressures_pa(v_m_s, a_m_s2, command_positive);
         let (ps, pr, lam) = (
             p.supply_pressure_pa,
             p.return_pressure_pa,
@@ -91,19 +212,22 @@ impl NominalModel {
                 regularised_sqrt(ps - p2, lam),
             )
         };
-        let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
-        let inv_v1v2 = 1.0 / (v1 * v2);
-        let (inv_v1, inv_v2) = (v2 * inv_v1v2, v1 * inv_v1v2);
         let (a1, a2) = (p.piston_area_m2, p.annulus_area_m2);
-        let beta_m = p.bulk_modulus_pa / p.mass_kg;
-        let g1 = p.valve_gain_m3_per_s_v_sqrt_pa * beta_m * (a1 * r1 * inv_v1 + a2 * r2 * inv_v2);
-        let g2 = beta_m * (a1 * a1 * inv_v1 + a2 * a2 * inv_v2);
-        let g3 = beta_m * p.leakage_m3_per_s_pa * (a1 * inv_v1 + a2 * inv_v2);
+        let g1 = self.gain_beta_m * (a1 * r1 * st.inv_v1 + a2 * r2 * st.inv_v2);
+        g1.max(f64::MIN_POSITIVE)
+    }
+
+    /// f_1, f_2, f_3 and H at position `y_m`, velocity `v_m_s`, acceleration `a_m_s2`, for a
+    /// command of sign `command_positive`.
+    #[inline]
+    pub fn terms(&self, y_m: f64, v_m_s: f64, a_m_s2: f64, command_positive: bool) -> ModelTerms {
+        let st = self.state_terms(y_m, v_m_s, a_m_s2);
+        let pressures = self.pressures_for_force_pa(st.force_n, command_positive);
         ModelTerms {
-            f1: g1.max(f64::MIN_POSITIVE),
-            f2: -g2,
-            f3: -p.viscous_damping_n_s_per_m / p.mass_kg,
-            h: -g3 * (p1 - p2),
+            f1: self.valve_term(&st, pressures, command_positive),
+            f2: st.f2,
+            f3: st.f3,
+            h: st.h(pressures),
         }
     }
 

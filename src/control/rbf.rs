@@ -24,6 +24,8 @@ pub const MAX_INPUTS: usize = 3;
 /// Largest number of centres per axis.
 pub const MAX_CENTRES_PER_AXIS: usize = 7;
 const MAX_NODES: usize = 343;
+/// Largest number of grid rows (nodes that share all coordinates but the last).
+const MAX_ROWS: usize = MAX_NODES / MAX_CENTRES_PER_AXIS;
 
 /// Network shape and adaptation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -47,15 +49,54 @@ pub struct RbfConfig {
 }
 
 /// The network and its weights.
+///
+/// The weights are stored row by row: a row holds the m nodes that share every coordinate but
+/// the last, so node (row r, centre k) has activation h = p_r·q_k with p_r the product of the
+/// row's factors on the other axes and q_k the last axis' factor. The network keeps p and q of
+/// the last input instead of the m^d activations: D̂ = Σ_r p_r·(Σ_k Ŵ_rk·q_k), and the
+/// adaptation forms each h = p_r·q_k as it goes.
 #[derive(Debug, Clone)]
 pub struct RbfNetwork {
     cfg: RbfConfig,
     nodes: usize,
+    rows: usize,
     weights: [f64; MAX_NODES],
+    row_factors: [f64; MAX_ROWS],
+    last_factors: [f64; MAX_CENTRES_PER_AXIS],
     activations: [f64; MAX_NODES],
-    ratio_const: [f64; MAX_CENTRES_PER_AXIS],
+    grid: AxisGrid,
+}
+
+/// What the Gaussians along one axis need: centres c_k = c_0 + k·Δ, k < m, inputs held in
+/// [lo, hi], and the constant ratios exp(−(2k + 1)Δ²/b²) of the recurrence (module doc).
+#[derive(Debug, Clone, Copy)]
+struct AxisGrid {
+    lo: f64,
+    hi: f64,
+    centre_min: f64,
     spacing: f64,
     inv_b2: f64,
+    ratio_const: [f64; MAX_CENTRES_PER_AXIS],
+}
+
+impl AxisGrid {
+    /// exp(−(x − c_k)²/b²) for k < `out.len()` at the normalised input `raw` (non-finite
+    /// inputs count as 0).
+    #[inline(always)]
+    fn factors(&self, raw: f64, out: &mut [f64]) {
+        let x = if raw.is_finite() {
+            raw.clamp(self.lo, self.hi)
+        } else {
+            0.0
+        };
+        let off = x - self.centre_min;
+        let mut gk = (-off * off * self.inv_b2).exp();
+        let r = (2.0 * off * self.spacing * self.inv_b2).exp();
+        for (g, ratio) in out.iter_mut().zip(&self.ratio_const) {
+            *g = gk;
+            gk *= r * ratio;
+        }
+    }
 }
 
 impl RbfNetwork {
@@ -71,11 +112,19 @@ impl RbfNetwork {
         Self {
             cfg,
             nodes: m.pow(cfg.inputs as u32),
+            rows: m.pow(cfg.inputs as u32 - 1),
             weights: [0.0; MAX_NODES],
+            row_factors: [0.0; MAX_ROWS],
+            last_factors: [0.0; MAX_CENTRES_PER_AXIS],
             activations: [0.0; MAX_NODES],
-            ratio_const,
-            spacing,
-            inv_b2,
+            grid: AxisGrid {
+                lo: cfg.centre_min - 2.0 * cfg.width,
+                hi: cfg.centre_max + 2.0 * cfg.width,
+                centre_min: cfg.centre_min,
+                spacing,
+                inv_b2,
+                ratio_const,
+            },
         }
     }
 
@@ -94,68 +143,130 @@ impl RbfNetwork {
         self.weights = [0.0; MAX_NODES];
     }
 
+    /// The row factors p and last-axis factors q (type doc) for the normalised input `lambda`,
+    /// for m = `M` centres per axis.
+    #[inline(always)]
+    fn factorise<const M: usize>(&mut self, lambda: &[f64]) {
+        let grid = &self.grid;
+        match (self.cfg.inputs, lambda) {
+            (1, &[x, ..]) => {
+                self.row_factors[0] = 1.0;
+                grid.factors(x, &mut self.last_factors[..M]);
+            }
+            (2, &[x0, x1, ..]) => {
+                grid.factors(x0, &mut self.row_factors[..M]);
+                grid.factors(x1, &mut self.last_factors[..M]);
+            }
+            (_, &[x0, x1, x2, ..]) => {
+                let mut first = [0.0; M];
+                let mut second = [0.0; M];
+                grid.factors(x0, &mut first);
+                grid.factors(x1, &mut second);
+                for (row, &gi) in self.row_factors[..M * M].chunks_exact_mut(M).zip(&first) {
+                    for (p, &gj) in row.iter_mut().zip(&second) {
+                        *p = gi * gj;
+                    }
+                }
+                grid.factors(x2, &mut self.last_factors[..M]);
+            }
+            _ => {}
+        }
+    }
+
     /// Hidden-layer outputs h(λ) for the normalised input `lambda` (eq 14), kept for `adapt`.
     pub fn activate(&mut self, lambda: &[f64]) -> &[f64] {
+        self.evaluate(lambda);
         let m = self.cfg.centres_per_axis;
-        let mut axis = [[0.0; MAX_CENTRES_PER_AXIS]; MAX_INPUTS];
-        let lo = self.cfg.centre_min - 2.0 * self.cfg.width;
-        let hi = self.cfg.centre_max + 2.0 * self.cfg.width;
-        for (d, g) in axis.iter_mut().enumerate().take(self.cfg.inputs) {
-            let x = if lambda[d].is_finite() {
-                lambda[d].clamp(lo, hi)
-            } else {
-                0.0
-            };
-            let off = x - self.cfg.centre_min;
-            let mut gk = (-off * off * self.inv_b2).exp();
-            let r = (2.0 * off * self.spacing * self.inv_b2).exp();
-            for k in 0..m {
-                g[k] = gk;
-                gk *= r * self.ratio_const[k];
-            }
-        }
-        match self.cfg.inputs {
-            1 => self.activations[..m].copy_from_slice(&axis[0][..m]),
-            2 => {
-                for i in 0..m {
-                    for j in 0..m {
-                        self.activations[i * m + j] = axis[0][i] * axis[1][j];
-                    }
-                }
-            }
-            _ => {
-                for i in 0..m {
-                    for j in 0..m {
-                        let ij = axis[0][i] * axis[1][j];
-                        for k in 0..m {
-                            self.activations[(i * m + j) * m + k] = ij * axis[2][k];
-                        }
-                    }
-                }
+        let last = &self.last_factors[..m];
+        for (h_row, &p) in self.activations[..self.nodes]
+            .chunks_exact_mut(m)
+            .zip(&self.row_factors[..self.rows])
+        {
+            for (h, &q) in h_row.iter_mut().zip(last) {
+                *h = p * q;
             }
         }
         &self.activations[..self.nodes]
     }
 
-    /// D̂ = Ŵᵀ·h for the last activation.
-    pub fn output(&self) -> f64 {
-        self.weights[..self.nodes]
-            .iter()
-            .zip(&self.activations[..self.nodes])
-            .map(|(w, h)| w * h)
-            .sum()
+    /// D̂ = Ŵᵀ·h(λ) for the normalised input `lambda` (eqs 14, 15); the input is kept for
+    /// `adapt`.
+    pub fn evaluate(&mut self, lambda: &[f64]) -> f64 {
+        match self.cfg.centres_per_axis {
+            2 => self.evaluate_rows::<2>(lambda),
+            3 => self.evaluate_rows::<3>(lambda),
+            4 => self.evaluate_rows::<4>(lambda),
+            5 => self.evaluate_rows::<5>(lambda),
+            6 => self.evaluate_rows::<6>(lambda),
+            _ => self.evaluate_rows::<7>(lambda),
+        }
     }
 
-    /// One Euler step of eq 29 with leakage and projection, over `dt_s`, driven by `e3`.
+    /// [`Self::evaluate`] for m = `M` centres per axis (loops of known length).
+    fn evaluate_rows<const M: usize>(&mut self, lambda: &[f64]) -> f64 {
+        self.factorise::<M>(lambda);
+        self.output_rows::<M>()
+    }
+
+    /// D̂ = Ŵᵀ·h = Σ_r p_r·(Σ_k Ŵ_rk·q_k) at the last input.
+    pub fn output(&self) -> f64 {
+        match self.cfg.centres_per_axis {
+            2 => self.output_rows::<2>(),
+            3 => self.output_rows::<3>(),
+            4 => self.output_rows::<4>(),
+            5 => self.output_rows::<5>(),
+            6 => self.output_rows::<6>(),
+            _ => self.output_rows::<7>(),
+        }
+    }
+
+    /// [`Self::output`] for m = `M` centres per axis.
+    #[inline(always)]
+    fn output_rows<const M: usize>(&self) -> f64 {
+        let Some(q) = self.last_factors.first_chunk::<M>() else {
+            return 0.0;
+        };
+        let mut out = 0.0;
+        for (w_row, &p) in self.weights[..self.nodes]
+            .chunks_exact(M)
+            .zip(&self.row_factors[..self.rows])
+        {
+            let row: f64 = w_row.iter().zip(q).map(|(w, q)| w * q).sum();
+            out += p * row;
+        }
+        out
+    }
+
+    /// One Euler step of eq 29 with leakage and projection, over `dt_s`, driven by `e3`, at the
+    /// last input (h = p_r·q_k).
     pub fn adapt(&mut self, e3: f64, dt_s: f64) {
+        match self.cfg.centres_per_axis {
+            2 => self.adapt_rows::<2>(e3, dt_s),
+            3 => self.adapt_rows::<3>(e3, dt_s),
+            4 => self.adapt_rows::<4>(e3, dt_s),
+            5 => self.adapt_rows::<5>(e3, dt_s),
+            6 => self.adapt_rows::<6>(e3, dt_s),
+            _ => self.adapt_rows::<7>(e3, dt_s),
+        }
+    }
+
+    /// [`Self::adapt`] for m = `M` centres per axis.
+    #[inline]
+    fn adapt_rows<const M: usize>(&mut self, e3: f64, dt_s: f64) {
         let g = self.cfg.adaptation_gain * dt_s;
         let sigma = self.cfg.leakage_per_s;
         let lim = self.cfg.weight_limit;
-        for (w, h) in self.weights[..self.nodes]
-            .iter_mut()
-            .zip(&self.activations[..self.nodes])
+        let Some(&q) = self.last_factors.first_chunk::<M>() else {
+            return;
+        };
+        for (w_row, &p) in self.weights[..self.nodes]
+            .chunks_exact_mut(M)
+            .zip(&self.row_factors[..self.rows])
         {
-            *w = (*w + g * (e3 * h - sigma * *w)).clamp(-lim, lim);
+            for (w, &qk) in w_row.iter_mut().zip(&q) {
+                let h = p * qk;
+                *w = (*w + g * (e3 * h - sigma * *w)).clamp(-lim, lim);
+            }
         }
     }
 }

@@ -26,8 +26,8 @@
 //!
 //! Units: e_1 [m], e_2 [m/s], e_3 [m/s²], D̂ [m/s³], u [V], k_i [1/s].
 
-use super::differentiator::{Discretisation, LevantDifferentiator};
-use super::model::NominalModel;
+use super::differentiator::{Discretisation, LevantDifferentiator, MAX_ORDER};
+use super::model::{NominalModel, PreparedModel};
 use super::rbf::{RbfConfig, RbfNetwork, MAX_INPUTS};
 use super::{ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate};
 use serde::Serialize;
@@ -103,6 +103,11 @@ pub struct RocController {
     cfg: RocConfig,
     hod: LevantDifferentiator,
     nnc: RbfNetwork,
+    model: PreparedModel,
+    /// 1/scale of each compensator input.
+    nnc_inverse_scales: [f64; MAX_INPUTS],
+    /// h^k/k! for the prediction over the horizon h, k = 0 … n.
+    horizon_taylor: [f64; MAX_ORDER + 1],
 }
 
 impl RocController {
@@ -118,7 +123,26 @@ impl RocController {
             h.discretisation,
         );
         let nnc = RbfNetwork::new(cfg.nnc);
-        Self { cfg, hod, nnc }
+        let mut horizon_taylor = [0.0; MAX_ORDER + 1];
+        let mut coef = 1.0;
+        for (k, t) in horizon_taylor.iter_mut().enumerate() {
+            if k > 0 {
+                coef *= cfg.prediction_horizon_s / k as f64;
+            }
+            *t = coef;
+        }
+        let mut nnc_inverse_scales = [0.0; MAX_INPUTS];
+        for (inv, (_, scale)) in nnc_inverse_scales.iter_mut().zip(&cfg.nnc_inputs) {
+            *inv = 1.0 / scale;
+        }
+        Self {
+            model: cfg.model.prepare(),
+            nnc_inverse_scales,
+            cfg,
+            hod,
+            nnc,
+            horizon_taylor,
+        }
     }
 
     /// The compensator's weights.
@@ -126,16 +150,15 @@ impl RocController {
         self.nnc.weights()
     }
 
+    /// ẑ_i(t + h) = Σ_{s ≥ i} h^{s−i}/(s−i)!·ẑ_s for i = 0, 1, 2, over all MAX_ORDER + 1 slots
+    /// (those above the order hold zero), so the loops have a fixed length.
     fn predicted_state(&self) -> [f64; 3] {
-        let z = self.hod.estimates();
-        let h = self.cfg.prediction_horizon_s;
+        let z = self.hod.state();
         let mut out = [0.0; 3];
         for (i, o) in out.iter_mut().enumerate() {
             let mut acc = 0.0;
-            let mut coef = 1.0;
-            for (s, zs) in z.iter().enumerate().skip(i) {
+            for (zs, coef) in z[i..].iter().zip(&self.horizon_taylor) {
                 acc += coef * zs;
-                coef *= h / (s + 1 - i) as f64;
             }
             *o = acc;
         }
@@ -189,7 +212,11 @@ impl Controller for RocController {
 
         let d_hat = if c.nnc_enabled {
             let mut lambda = [0.0; MAX_INPUTS];
-            for (l, (sig, scale)) in lambda.iter_mut().zip(&c.nnc_inputs) {
+            for ((l, (sig, _)), inv_scale) in lambda
+                .iter_mut()
+                .zip(&c.nnc_inputs)
+                .zip(&self.nnc_inverse_scales)
+            {
                 let v = match sig {
                     RbfSignal::Position => z[0],
                     RbfSignal::Velocity => z[1],
@@ -198,10 +225,9 @@ impl Controller for RocController {
                     RbfSignal::VelocityError => e2,
                     RbfSignal::ReferenceVelocity => r.velocity_m_s,
                 };
-                *l = v / scale;
+                *l = v * inv_scale;
             }
-            self.nnc.activate(&lambda[..c.nnc_inputs.len()]);
-            self.nnc.output()
+            self.nnc.evaluate(&lambda[..c.nnc_inputs.len()])
         } else {
             0.0
         };
@@ -210,16 +236,19 @@ impl Controller for RocController {
         let robust = c.robust_gain_m_s3 * (e3 / phi).clamp(-1.0, 1.0);
         let partial = dalpha2 - e2 - c.k3_per_s * e3 - d_hat - robust;
         // f_1 depends on the direction of the command through R1, R2; f_1 > 0 for both, so
-        // the direction is that of the numerator.
-        let up = c.model.terms(z[0], z[1], z[2], true);
-        let numerator_up = partial - up.f2 * z[1] - up.f3 * z[2] - up.h;
-        let terms = if numerator_up >= 0.0 {
-            up
+        // the direction is that of the numerator. f_2, f_3 do not depend on it.
+        let st = self.model.state_terms(z[0], z[1], z[2]);
+        let free = partial - st.f2 * z[1] - st.f3 * z[2];
+        let up = self.model.pressures_for_force_pa(st.force_n, true);
+        let h_up = st.h(up);
+        let positive = free - h_up >= 0.0;
+        let (pressures, h) = if positive {
+            (up, h_up)
         } else {
-            c.model.terms(z[0], z[1], z[2], false)
+            let down = self.model.pressures_for_force_pa(st.force_n, false);
+            (down, st.h(down))
         };
-        let numerator = partial - terms.f2 * z[1] - terms.f3 * z[2] - terms.h;
-        let unsat = numerator / terms.f1;
+        let unsat = (free - h) / self.model.valve_term(&st, pressures, positive);
         let u = if unsat.is_finite() {
             unsat.clamp(-c.command_limit_v, c.command_limit_v)
         } else {
