@@ -118,8 +118,7 @@ impl Backend for PlantBackend {
         let load = &self.loads[i];
         let applied = self.applied_v[i];
         let s = plant.state;
-        let accel = plant.acceleration_m_s2(t_s, load);
-        let jerk = plant.jerk_m_s3(t_s, applied, load);
+        let (accel, jerk) = plant.acceleration_and_jerk(t_s, applied, load);
         Some(PlantTruth {
             position_m: s.position_m,
             velocity_m_s: s.velocity_m_s,

@@ -36,6 +36,8 @@ struct RodConstants {
     dt_over_mass_s_kg: f64,
     /// 1/v_s of the friction's tanh [s/m].
     inv_friction_velocity_s_m: f64,
+    /// h·F_c/m, the velocity change full friction causes in one sub-step [m/s].
+    friction_dv_m_s: f64,
     /// [`Valve::lag_weight`] for h.
     lag_weight: f64,
 }
@@ -46,6 +48,7 @@ impl RodConstants {
             dt_s,
             dt_over_mass_s_kg: dt_s / p.mass_kg,
             inv_friction_velocity_s_m: 1.0 / load.friction_velocity_m_s,
+            friction_dv_m_s: dt_s / p.mass_kg * load.friction_n,
             lag_weight: Valve::lag_weight(p, dt_s),
         }
     }
@@ -58,6 +61,9 @@ pub struct CylinderPlant {
     pub params: CylinderParams,
     /// Current state.
     pub state: CylinderState,
+    /// The disturbance phasor's rotation per sub-step, kept across intervals: (ω·h, sin ω·h,
+    /// cos ω·h) of the last interval.
+    disturbance_rotation: (f64, f64, f64),
 }
 
 impl CylinderPlant {
@@ -72,6 +78,7 @@ impl CylinderPlant {
                 pressures: ChamberPressures::balanced(&params, force_n),
                 valve_opening_v: 0.0,
             },
+            disturbance_rotation: (f64::NAN, 0.0, 1.0),
         }
     }
 
@@ -103,14 +110,15 @@ impl CylinderPlant {
             + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s)
     }
 
-    /// One sub-step (see the module doc for its order). `rod` holds the reciprocals the rod
-    /// equation needs, taken once per interval; the friction is −F_c·tanh(ẏ·(1/v_s)) as in
+    /// One sub-step (see the module doc for its order). `rod` holds the quotients the rod
+    /// equation needs, taken once per interval; the friction is −F_c·tanh(ẏ/v_s) as in
     /// [`FrictionLoad::friction_force_n`].
     #[inline(always)]
-    fn substep(&mut self, rod: &RodConstants, u_sat: f64, load: &FrictionLoad, disturbance_n: f64) {
+    fn substep(&mut self, rod: &RodConstants, u_sat: f64, disturbance_n: f64) {
         let Self {
             params: p,
             state: s,
+            ..
         } = self;
         let dt_s = rod.dt_s;
         substep_valve_and_chambers(
@@ -123,14 +131,13 @@ impl CylinderPlant {
             (&mut s.valve_opening_v, &mut s.pressures),
         );
         let v = s.velocity_m_s;
-        // the friction (an exponential and a division) is the longest path from one velocity
-        // to the next, so it is added last
-        let friction_n = -load.friction_n * fast_tanh(v * rod.inv_friction_velocity_s_m);
-        let force_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * v
+        let other_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * v
             + disturbance_n
-            + Self::end_stop_force_n(p, s.position_m, v)
-            + friction_n;
-        s.velocity_m_s = v + rod.dt_over_mass_s_kg * force_n;
+            + Self::end_stop_force_n(p, s.position_m, v);
+        // the friction (an exponential and a division) is the longest path from one velocity
+        // to the next, so it comes last, as one multiply-subtract: h·F_c/m·tanh(ẏ/v_s)
+        let tanh = fast_tanh(v * rod.inv_friction_velocity_s_m);
+        s.velocity_m_s = (v + rod.dt_over_mass_s_kg * other_n) - rod.friction_dv_m_s * tanh;
         s.position_m += dt_s * s.velocity_m_s;
     }
 
@@ -139,7 +146,7 @@ impl CylinderPlant {
         let u = Valve::saturate(&self.params, command_v);
         let rod = RodConstants::new(&self.params, load, dt_s);
         let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
-        self.substep(&rod, u, load, d);
+        self.substep(&rod, u, d);
     }
 
     /// Integrate over `duration_s` in equal sub-steps of at most `substep_s`, the command held
@@ -156,10 +163,16 @@ impl CylinderPlant {
         let h = duration_s / n as f64;
         let u = Valve::saturate(&self.params, command_v);
         let rod = RodConstants::new(&self.params, load, h);
-        let mut disturbance = load.disturbance_sampler(t_s, h);
+        let angle_rad = load.disturbance_frequency_rad_s * h;
+        if self.disturbance_rotation.0 != angle_rad {
+            let (sin, cos) = load.disturbance_rotation(h);
+            self.disturbance_rotation = (angle_rad, sin, cos);
+        }
+        let (_, sin, cos) = self.disturbance_rotation;
+        let mut disturbance = load.disturbance_sampler_with(t_s, h, (sin, cos));
         for _ in 0..n {
             let d = disturbance.next_n();
-            self.substep(&rod, u, load, d);
+            self.substep(&rod, u, d);
         }
     }
 
@@ -172,17 +185,35 @@ impl CylinderPlant {
     /// eq 1 (end stops excluded): m·y⃛ = A1·dP1/dt − A2·dP2/dt − b·ÿ + dF_load/dt. With a
     /// lagged valve the flows follow its current opening, otherwise the saturated command.
     pub fn jerk_m_s3(&self, t_s: f64, command_v: f64, load: &FrictionLoad) -> f64 {
+        self.acceleration_and_jerk(t_s, command_v, load).1
+    }
+
+    /// [`Self::acceleration_m_s2`] and [`Self::jerk_m_s3`] together, from one evaluation of the
+    /// load (one sin/cos, one tanh).
+    pub fn acceleration_and_jerk(
+        &self,
+        t_s: f64,
+        command_v: f64,
+        load: &FrictionLoad,
+    ) -> (f64, f64) {
         let p = &self.params;
         let s = &self.state;
+        let l = load.sample(t_s, s.velocity_m_s);
+        let force_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * s.velocity_m_s
+            + l.friction_n
+            + l.disturbance_n
+            + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s);
+        let a = force_n / p.mass_kg;
         let opening = if p.valve_time_constant_s > 0.0 {
             s.valve_opening_v
         } else {
             Valve::saturate(p, command_v)
         };
         let (dp1, dp2) = pressure_rates_pa_s(p, s.position_m, s.velocity_m_s, opening, s.pressures);
-        let a = self.acceleration_m_s2(t_s, load);
-        (p.piston_area_m2 * dp1 - p.annulus_area_m2 * dp2 - p.viscous_damping_n_s_per_m * a
-            + load.force_rate_n_s(t_s, s.velocity_m_s, a))
-            / p.mass_kg
+        let jerk =
+            (p.piston_area_m2 * dp1 - p.annulus_area_m2 * dp2 - p.viscous_damping_n_s_per_m * a
+                + l.rate_n_s(a))
+                / p.mass_kg;
+        (a, jerk)
     }
 }

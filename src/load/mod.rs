@@ -34,6 +34,27 @@ pub fn fast_tanh(x: f64) -> f64 {
     ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 
+/// The load at one instant (velocity ẏ, time t) with the parts of its rate of change.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadSample {
+    /// −F_c·tanh(ẏ/v_s) [N].
+    pub friction_n: f64,
+    /// A·sin(ωt + φ) [N].
+    pub disturbance_n: f64,
+    /// ∂F/∂ẏ = −F_c·(1 − tanh²(ẏ/v_s))/v_s [N·s/m].
+    pub velocity_slope_n_s_per_m: f64,
+    /// ∂F/∂t = A·ω·cos(ωt + φ) [N/s].
+    pub time_rate_n_s: f64,
+}
+
+impl LoadSample {
+    /// dF/dt along a trajectory with acceleration `a_m_s2` [N/s].
+    #[inline]
+    pub fn rate_n_s(&self, a_m_s2: f64) -> f64 {
+        self.velocity_slope_n_s_per_m * a_m_s2 + self.time_rate_n_s
+    }
+}
+
 /// The disturbance A·sin(ωt + φ) sampled at t_0 + (i + ½)·h, i = 0, 1, …, by rotating a phasor:
 /// one sin/cos per control period instead of one per sub-step.
 #[derive(Debug, Clone, Copy)]
@@ -87,6 +108,21 @@ impl FrictionLoad {
         self.friction_force_n(v_m_s) + self.disturbance_force_n(t_s)
     }
 
+    /// The friction and disturbance at time `t_s` and velocity `v_m_s`, with the slopes of
+    /// [`Self::force_rate_n_s`], from one tanh and one sin/cos.
+    pub fn sample(&self, t_s: f64, v_m_s: f64) -> LoadSample {
+        let th = fast_tanh(v_m_s / self.friction_velocity_m_s);
+        let w = self.disturbance_frequency_rad_s;
+        let (sin, cos) = (w * t_s + self.disturbance_phase_rad).sin_cos();
+        LoadSample {
+            friction_n: -self.friction_n * th,
+            disturbance_n: self.disturbance_amplitude_n * sin,
+            velocity_slope_n_s_per_m: -self.friction_n * (1.0 - th * th)
+                / self.friction_velocity_m_s,
+            time_rate_n_s: self.disturbance_amplitude_n * w * cos,
+        }
+    }
+
     /// dF/dt along a trajectory with acceleration `a_m_s2` [N/s].
     pub fn force_rate_n_s(&self, t_s: f64, v_m_s: f64, a_m_s2: f64) -> f64 {
         let th = fast_tanh(v_m_s / self.friction_velocity_m_s);
@@ -99,9 +135,24 @@ impl FrictionLoad {
 
     /// Disturbance samples at the midpoints of sub-steps of `h_s` starting at `t0_s`.
     pub fn disturbance_sampler(&self, t0_s: f64, h_s: f64) -> DisturbanceSampler {
+        self.disturbance_sampler_with(t0_s, h_s, self.disturbance_rotation(h_s))
+    }
+
+    /// (sin ω·h, cos ω·h): the phasor's rotation per sub-step of `h_s`, fixed for a run, so a
+    /// caller may keep it for [`Self::disturbance_sampler_with`].
+    pub fn disturbance_rotation(&self, h_s: f64) -> (f64, f64) {
+        (self.disturbance_frequency_rad_s * h_s).sin_cos()
+    }
+
+    /// [`Self::disturbance_sampler`] with the rotation per sub-step given.
+    pub fn disturbance_sampler_with(
+        &self,
+        t0_s: f64,
+        h_s: f64,
+        (step_sin, step_cos): (f64, f64),
+    ) -> DisturbanceSampler {
         let w = self.disturbance_frequency_rad_s;
         let (sin, cos) = (w * (t0_s + 0.5 * h_s) + self.disturbance_phase_rad).sin_cos();
-        let (step_sin, step_cos) = (w * h_s).sin_cos();
         DisturbanceSampler {
             sin,
             cos,
