@@ -155,28 +155,47 @@ fn end_stops_hold_against_full_command_both_ways() {
     }
 }
 
-fn run_with_substep(h: f64) -> (Vec<f64>, f64) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper-sim.toml");
-    let mut s = Scenario::load(&path).expect("shipped scenario");
-    s.controller_kind = ControllerKind::Pi;
+/// paper-sim under `kind` with the plant sub-step `h`: each cylinder's true position and max
+/// tracking error [mm].
+fn run_with_substep(kind: ControllerKind, h: f64) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let mut s = paper_sim();
+    s.controller_kind = kind;
     s.plant_substep_s = h;
     let rec = facetwin::sim::simulate(&s);
-    let m = facetwin::metrics::compute(&rec, "x", "pi");
+    let m = facetwin::metrics::compute(&rec, "x", "y");
     (
-        rec.cylinders[0].position_m.clone(),
-        m.cylinders[0].max_abs_error_mm,
+        rec.cylinders.iter().map(|c| c.position_m.clone()).collect(),
+        m.cylinders.iter().map(|c| c.max_abs_error_mm).collect(),
     )
 }
 
+fn paper_sim() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper-sim.toml");
+    Scenario::load(&path).expect("shipped scenario")
+}
+
 #[test]
-fn halving_the_substep_changes_the_result_by_less_than_a_tenth_of_a_percent() {
-    let (y1, e1) = run_with_substep(1e-4);
-    let (y2, e2) = run_with_substep(5e-5);
+fn halving_the_shipped_substep_changes_the_result_by_less_than_a_tenth_of_a_percent() {
+    let h = paper_sim().plant_substep_s;
     let stroke = 0.2;
-    let worst = y1
-        .iter()
-        .zip(&y2)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(worst / stroke < 1e-3, "trajectory differs by {worst} m");
-    assert!(((e1 - e2) / e2).abs() < 1e-3, "max error {e1} vs {e2} mm");
+    for kind in [ControllerKind::Pi, ControllerKind::Roc] {
+        let (y1, e1) = run_with_substep(kind, h);
+        let (y2, e2) = run_with_substep(kind, 0.5 * h);
+        for (c, (a, b)) in y1.iter().zip(&y2).enumerate() {
+            let worst = a
+                .iter()
+                .zip(b)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                worst / stroke < 1e-3,
+                "{kind:?}, cylinder {c}: trajectory differs by {worst} m"
+            );
+            assert!(
+                ((e1[c] - e2[c]) / e2[c]).abs() < 1e-3,
+                "{kind:?}, cylinder {c}: max error {} vs {} mm",
+                e1[c],
+                e2[c]
+            );
+        }
+    }
 }
