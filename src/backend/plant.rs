@@ -6,7 +6,7 @@
 //! - **write**: u_applied,i(k) = u_i(k − d) with d = `computation_delay_samples` (zeros before
 //!   the first d commands), held over the period (zero-order hold of the D/A output).
 //! - **advance**: integrates each plant over the period in sub-steps of at most
-//!   `plant_substep_s` (see [`CylinderPlant::advance_by`]).
+//!   `plant_substep_s`, the plants in lockstep (see [`CylinderPlant::advance_together`]).
 //!
 //! Arming is a no-op: a simulated valve is always live.
 
@@ -135,15 +135,14 @@ impl Backend for PlantBackend {
     }
 
     fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
-        for (i, plant) in self.plants.iter_mut().enumerate() {
-            plant.advance_by(
-                t_s,
-                period_s,
-                self.substep_s,
-                self.applied_v[i],
-                &self.loads[i],
-            );
-        }
+        CylinderPlant::advance_together(
+            &mut self.plants,
+            &self.loads,
+            &self.applied_v,
+            t_s,
+            period_s,
+            self.substep_s,
+        );
         Ok(())
     }
 }

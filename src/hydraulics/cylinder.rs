@@ -11,7 +11,7 @@
 
 use super::chambers::{pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, Valve};
 use super::params::CylinderParams;
-use crate::load::{fast_tanh, FrictionLoad};
+use crate::load::{fast_tanh, DisturbanceSampler, FrictionLoad};
 
 /// The plant's continuous state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,21 +159,75 @@ impl CylinderPlant {
         command_v: f64,
         load: &FrictionLoad,
     ) {
+        Self::advance_together(
+            std::slice::from_mut(self),
+            std::slice::from_ref(load),
+            &[command_v],
+            t_s,
+            duration_s,
+            substep_s,
+        );
+    }
+
+    /// [`Self::advance_by`] for several independent plants at once (plant i with `loads[i]` and
+    /// `commands_v[i]`; the shortest of the three slices counts). Each plant's arithmetic is
+    /// exactly that of `advance_by`, but the plants take their sub-steps in lockstep: a
+    /// sub-step is a chain of dependent operations (the friction's exponential and division
+    /// above all), and interleaving independent chains lets the processor overlap them.
+    pub fn advance_together(
+        plants: &mut [CylinderPlant],
+        loads: &[FrictionLoad],
+        commands_v: &[f64],
+        t_s: f64,
+        duration_s: f64,
+        substep_s: f64,
+    ) {
+        // plants per lockstep group: enough independent chains to fill the out-of-order window
+        const GROUP: usize = 4;
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
+        for ((group, loads), commands_v) in plants
+            .chunks_mut(GROUP)
+            .zip(loads.chunks(GROUP))
+            .zip(commands_v.chunks(GROUP))
+        {
+            let mut lanes = [None; GROUP];
+            for ((lane, plant), (load, &command_v)) in lanes
+                .iter_mut()
+                .zip(group.iter_mut())
+                .zip(loads.iter().zip(commands_v))
+            {
+                *lane = Some(plant.interval(t_s, h, command_v, load));
+            }
+            for _ in 0..n {
+                for (plant, lane) in group.iter_mut().zip(lanes.iter_mut()) {
+                    if let Some((rod, u, disturbance)) = lane {
+                        let d = disturbance.next_n();
+                        plant.substep(rod, *u, d);
+                    }
+                }
+            }
+        }
+    }
+
+    /// What the sub-steps of `h_s` from `t_s` under `command_v` share: the rod constants, the
+    /// saturated command and the disturbance sampler.
+    fn interval(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        command_v: f64,
+        load: &FrictionLoad,
+    ) -> (RodConstants, f64, DisturbanceSampler) {
         let u = Valve::saturate(&self.params, command_v);
-        let rod = RodConstants::new(&self.params, load, h);
-        let angle_rad = load.disturbance_frequency_rad_s * h;
+        let rod = RodConstants::new(&self.params, load, h_s);
+        let angle_rad = load.disturbance_frequency_rad_s * h_s;
         if self.disturbance_rotation.0 != angle_rad {
-            let (sin, cos) = load.disturbance_rotation(h);
+            let (sin, cos) = load.disturbance_rotation(h_s);
             self.disturbance_rotation = (angle_rad, sin, cos);
         }
         let (_, sin, cos) = self.disturbance_rotation;
-        let mut disturbance = load.disturbance_sampler_with(t_s, h, (sin, cos));
-        for _ in 0..n {
-            let d = disturbance.next_n();
-            self.substep(&rod, u, d);
-        }
+        (rod, u, load.disturbance_sampler_with(t_s, h_s, (sin, cos)))
     }
 
     /// Current acceleration ÿ [m/s²].
