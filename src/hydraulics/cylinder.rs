@@ -11,7 +11,7 @@
 
 use super::chambers::{pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, Valve};
 use super::params::CylinderParams;
-use crate::load::{fast_tanh, DisturbanceSampler, FrictionLoad};
+use crate::load::{DisturbanceSampler, FrictionLoad};
 
 /// The plant's continuous state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,8 +34,8 @@ struct RodConstants {
     dt_s: f64,
     /// h/m [s/kg].
     dt_over_mass_s_kg: f64,
-    /// 1/v_s of the friction's tanh [s/m].
-    inv_friction_velocity_s_m: f64,
+    /// −2/v_s, the factor of |ẏ| in the exponent of the friction's tanh [s/m].
+    tanh_exponent_s_m: f64,
     /// h·F_c/m, the velocity change full friction causes in one sub-step [m/s].
     friction_dv_m_s: f64,
     /// [`Valve::lag_weight`] for h.
@@ -47,7 +47,7 @@ impl RodConstants {
         Self {
             dt_s,
             dt_over_mass_s_kg: dt_s / p.mass_kg,
-            inv_friction_velocity_s_m: 1.0 / load.friction_velocity_m_s,
+            tanh_exponent_s_m: -2.0 * (1.0 / load.friction_velocity_m_s),
             friction_dv_m_s: dt_s / p.mass_kg * load.friction_n,
             lag_weight: Valve::lag_weight(p, dt_s),
         }
@@ -135,8 +135,10 @@ impl CylinderPlant {
             + disturbance_n
             + Self::end_stop_force_n(p, s.position_m, v);
         // the friction (an exponential and a division) is the longest path from one velocity
-        // to the next, so it comes last, as one multiply-subtract: h·F_c/m·tanh(ẏ/v_s)
-        let tanh = fast_tanh(v * rod.inv_friction_velocity_s_m);
+        // to the next, so it comes last, as one multiply-subtract: h·F_c/m·tanh(ẏ/v_s), with
+        // tanh as in `fast_tanh` and −2/v_s folded into one factor (the same numbers)
+        let e = (v.abs() * rod.tanh_exponent_s_m).exp();
+        let tanh = ((1.0 - e) / (1.0 + e)).copysign(v);
         s.velocity_m_s = (v + rod.dt_over_mass_s_kg * other_n) - rod.friction_dv_m_s * tanh;
         s.position_m += dt_s * s.velocity_m_s;
     }
