@@ -6,12 +6,12 @@
 //! - **write**: u_applied,i(k) = u_i(k − d) with d = `computation_delay_samples` (zeros before
 //!   the first d commands), held over the period (zero-order hold of the D/A output).
 //! - **advance**: integrates each plant over the period in sub-steps of at most
-//!   `plant_substep_s` (see [`CylinderPlant::advance_by`]).
+//!   `plant_substep_s`, the plants in lockstep (see [`CylinderPlant::advance_together`]).
 //!
 //! Arming is a no-op: a simulated valve is always live.
 
 use super::{Backend, BackendError, PlantTruth, Readings};
-use crate::control::NominalModel;
+use crate::control::model::PreparedModel;
 use crate::hydraulics::CylinderPlant;
 use crate::load::FrictionLoad;
 use crate::scenario::Scenario;
@@ -28,7 +28,7 @@ pub struct PlantBackend {
     applied_v: Vec<f64>,
     delay_samples: usize,
     substep_s: f64,
-    model: NominalModel,
+    model: PreparedModel,
 }
 
 impl PlantBackend {
@@ -49,9 +49,7 @@ impl PlantBackend {
             applied_v: vec![0.0; n],
             delay_samples: delay,
             substep_s: scenario.plant_substep_s,
-            model: NominalModel {
-                params: scenario.plant,
-            },
+            model: PreparedModel::new(scenario.plant),
         }
     }
 
@@ -120,8 +118,7 @@ impl Backend for PlantBackend {
         let load = &self.loads[i];
         let applied = self.applied_v[i];
         let s = plant.state;
-        let accel = plant.acceleration_m_s2(t_s, load);
-        let jerk = plant.jerk_m_s3(t_s, applied, load);
+        let (accel, jerk) = plant.acceleration_and_jerk(t_s, applied, load);
         Some(PlantTruth {
             position_m: s.position_m,
             velocity_m_s: s.velocity_m_s,
@@ -138,15 +135,14 @@ impl Backend for PlantBackend {
     }
 
     fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
-        for (i, plant) in self.plants.iter_mut().enumerate() {
-            plant.advance_by(
-                t_s,
-                period_s,
-                self.substep_s,
-                self.applied_v[i],
-                &self.loads[i],
-            );
-        }
+        CylinderPlant::advance_together(
+            &mut self.plants,
+            &self.loads,
+            &self.applied_v,
+            t_s,
+            period_s,
+            self.substep_s,
+        );
         Ok(())
     }
 }

@@ -11,7 +11,7 @@
 
 use super::chambers::{pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, Valve};
 use super::params::CylinderParams;
-use crate::load::FrictionLoad;
+use crate::load::{DisturbanceSampler, FrictionLoad};
 
 /// The plant's continuous state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,6 +26,34 @@ pub struct CylinderState {
     pub valve_opening_v: f64,
 }
 
+/// What a sub-step of length h needs beyond the state, fixed over an interval: divisions taken
+/// once instead of once per sub-step.
+#[derive(Debug, Clone, Copy)]
+struct RodConstants {
+    /// h [s].
+    dt_s: f64,
+    /// h/m [s/kg].
+    dt_over_mass_s_kg: f64,
+    /// −2/v_s, the factor of |ẏ| in the exponent of the friction's tanh [s/m].
+    tanh_exponent_s_m: f64,
+    /// h·F_c/m, the velocity change full friction causes in one sub-step [m/s].
+    friction_dv_m_s: f64,
+    /// [`Valve::lag_weight`] for h.
+    lag_weight: f64,
+}
+
+impl RodConstants {
+    fn new(p: &CylinderParams, load: &FrictionLoad, dt_s: f64) -> Self {
+        Self {
+            dt_s,
+            dt_over_mass_s_kg: dt_s / p.mass_kg,
+            tanh_exponent_s_m: -2.0 * (1.0 / load.friction_velocity_m_s),
+            friction_dv_m_s: dt_s / p.mass_kg * load.friction_n,
+            lag_weight: Valve::lag_weight(p, dt_s),
+        }
+    }
+}
+
 /// A single cylinder with its parameters and state.
 #[derive(Debug, Clone)]
 pub struct CylinderPlant {
@@ -33,6 +61,9 @@ pub struct CylinderPlant {
     pub params: CylinderParams,
     /// Current state.
     pub state: CylinderState,
+    /// The disturbance phasor's rotation per sub-step, kept across intervals: (ω·h, sin ω·h,
+    /// cos ω·h) of the last interval.
+    disturbance_rotation: (f64, f64, f64),
 }
 
 impl CylinderPlant {
@@ -47,6 +78,7 @@ impl CylinderPlant {
                 pressures: ChamberPressures::balanced(&params, force_n),
                 valve_opening_v: 0.0,
             },
+            disturbance_rotation: (f64::NAN, 0.0, 1.0),
         }
     }
 
@@ -78,38 +110,45 @@ impl CylinderPlant {
             + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s)
     }
 
-    #[inline]
-    fn substep(
-        &mut self,
-        dt_s: f64,
-        u_sat: f64,
-        lag_weight: f64,
-        load: &FrictionLoad,
-        disturbance_n: f64,
-    ) {
-        let p = self.params;
-        let s = &mut self.state;
+    /// One sub-step (see the module doc for its order). `rod` holds the quotients the rod
+    /// equation needs, taken once per interval; the friction is −F_c·tanh(ẏ/v_s) as in
+    /// [`FrictionLoad::friction_force_n`].
+    #[inline(always)]
+    fn substep(&mut self, rod: &RodConstants, u_sat: f64, disturbance_n: f64) {
+        let Self {
+            params: p,
+            state: s,
+            ..
+        } = self;
+        let dt_s = rod.dt_s;
         substep_valve_and_chambers(
-            &p,
+            p,
             s.position_m,
             s.velocity_m_s,
             u_sat,
-            lag_weight,
+            rod.lag_weight,
             dt_s,
             (&mut s.valve_opening_v, &mut s.pressures),
         );
-        let a = self.net_force_n(load, disturbance_n) / p.mass_kg;
-        let s = &mut self.state;
-        s.velocity_m_s += dt_s * a;
+        let v = s.velocity_m_s;
+        let other_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * v
+            + disturbance_n
+            + Self::end_stop_force_n(p, s.position_m, v);
+        // the friction (an exponential and a division) is the longest path from one velocity
+        // to the next, so it comes last, as one multiply-subtract: h·F_c/m·tanh(ẏ/v_s), with
+        // tanh as in `fast_tanh` and −2/v_s folded into one factor (the same numbers)
+        let e = (v.abs() * rod.tanh_exponent_s_m).exp();
+        let tanh = ((1.0 - e) / (1.0 + e)).copysign(v);
+        s.velocity_m_s = (v + rod.dt_over_mass_s_kg * other_n) - rod.friction_dv_m_s * tanh;
         s.position_m += dt_s * s.velocity_m_s;
     }
 
     /// One sub-step of `dt_s` from time `t_s` with the command `command_v` held.
     pub fn step(&mut self, t_s: f64, dt_s: f64, command_v: f64, load: &FrictionLoad) {
         let u = Valve::saturate(&self.params, command_v);
-        let w = Valve::lag_weight(&self.params, dt_s);
+        let rod = RodConstants::new(&self.params, load, dt_s);
         let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
-        self.substep(dt_s, u, w, load, d);
+        self.substep(&rod, u, d);
     }
 
     /// Integrate over `duration_s` in equal sub-steps of at most `substep_s`, the command held
@@ -122,15 +161,75 @@ impl CylinderPlant {
         command_v: f64,
         load: &FrictionLoad,
     ) {
+        Self::advance_together(
+            std::slice::from_mut(self),
+            std::slice::from_ref(load),
+            &[command_v],
+            t_s,
+            duration_s,
+            substep_s,
+        );
+    }
+
+    /// [`Self::advance_by`] for several independent plants at once (plant i with `loads[i]` and
+    /// `commands_v[i]`; the shortest of the three slices counts). Each plant's arithmetic is
+    /// exactly that of `advance_by`, but the plants take their sub-steps in lockstep: a
+    /// sub-step is a chain of dependent operations (the friction's exponential and division
+    /// above all), and interleaving independent chains lets the processor overlap them.
+    pub fn advance_together(
+        plants: &mut [CylinderPlant],
+        loads: &[FrictionLoad],
+        commands_v: &[f64],
+        t_s: f64,
+        duration_s: f64,
+        substep_s: f64,
+    ) {
+        // plants per lockstep group: enough independent chains to fill the out-of-order window
+        const GROUP: usize = 4;
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
-        let u = Valve::saturate(&self.params, command_v);
-        let w = Valve::lag_weight(&self.params, h);
-        let mut disturbance = load.disturbance_sampler(t_s, h);
-        for _ in 0..n {
-            let d = disturbance.next_n();
-            self.substep(h, u, w, load, d);
+        for ((group, loads), commands_v) in plants
+            .chunks_mut(GROUP)
+            .zip(loads.chunks(GROUP))
+            .zip(commands_v.chunks(GROUP))
+        {
+            let mut lanes = [None; GROUP];
+            for ((lane, plant), (load, &command_v)) in lanes
+                .iter_mut()
+                .zip(group.iter_mut())
+                .zip(loads.iter().zip(commands_v))
+            {
+                *lane = Some(plant.interval(t_s, h, command_v, load));
+            }
+            for _ in 0..n {
+                for (plant, lane) in group.iter_mut().zip(lanes.iter_mut()) {
+                    if let Some((rod, u, disturbance)) = lane {
+                        let d = disturbance.next_n();
+                        plant.substep(rod, *u, d);
+                    }
+                }
+            }
         }
+    }
+
+    /// What the sub-steps of `h_s` from `t_s` under `command_v` share: the rod constants, the
+    /// saturated command and the disturbance sampler.
+    fn interval(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        command_v: f64,
+        load: &FrictionLoad,
+    ) -> (RodConstants, f64, DisturbanceSampler) {
+        let u = Valve::saturate(&self.params, command_v);
+        let rod = RodConstants::new(&self.params, load, h_s);
+        let angle_rad = load.disturbance_frequency_rad_s * h_s;
+        if self.disturbance_rotation.0 != angle_rad {
+            let (sin, cos) = load.disturbance_rotation(h_s);
+            self.disturbance_rotation = (angle_rad, sin, cos);
+        }
+        let (_, sin, cos) = self.disturbance_rotation;
+        (rod, u, load.disturbance_sampler_with(t_s, h_s, (sin, cos)))
     }
 
     /// Current acceleration ÿ [m/s²].
@@ -142,17 +241,35 @@ impl CylinderPlant {
     /// eq 1 (end stops excluded): m·y⃛ = A1·dP1/dt − A2·dP2/dt − b·ÿ + dF_load/dt. With a
     /// lagged valve the flows follow its current opening, otherwise the saturated command.
     pub fn jerk_m_s3(&self, t_s: f64, command_v: f64, load: &FrictionLoad) -> f64 {
+        self.acceleration_and_jerk(t_s, command_v, load).1
+    }
+
+    /// [`Self::acceleration_m_s2`] and [`Self::jerk_m_s3`] together, from one evaluation of the
+    /// load (one sin/cos, one tanh).
+    pub fn acceleration_and_jerk(
+        &self,
+        t_s: f64,
+        command_v: f64,
+        load: &FrictionLoad,
+    ) -> (f64, f64) {
         let p = &self.params;
         let s = &self.state;
+        let l = load.sample(t_s, s.velocity_m_s);
+        let force_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * s.velocity_m_s
+            + l.friction_n
+            + l.disturbance_n
+            + Self::end_stop_force_n(p, s.position_m, s.velocity_m_s);
+        let a = force_n / p.mass_kg;
         let opening = if p.valve_time_constant_s > 0.0 {
             s.valve_opening_v
         } else {
             Valve::saturate(p, command_v)
         };
         let (dp1, dp2) = pressure_rates_pa_s(p, s.position_m, s.velocity_m_s, opening, s.pressures);
-        let a = self.acceleration_m_s2(t_s, load);
-        (p.piston_area_m2 * dp1 - p.annulus_area_m2 * dp2 - p.viscous_damping_n_s_per_m * a
-            + load.force_rate_n_s(t_s, s.velocity_m_s, a))
-            / p.mass_kg
+        let jerk =
+            (p.piston_area_m2 * dp1 - p.annulus_area_m2 * dp2 - p.viscous_damping_n_s_per_m * a
+                + l.rate_n_s(a))
+                / p.mass_kg;
+        (a, jerk)
     }
 }
