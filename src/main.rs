@@ -176,7 +176,7 @@ enum Command {
         /// Where the headless fallback writes its picture.
         #[arg(long, default_value = "out/view.png")]
         headless_out: PathBuf,
-        /// At most this many MSAA samples (default: 4 on a GPU, 1 on a software adapter).
+        /// At most this many MSAA samples (default: 4 where supported).
         #[arg(long)]
         msaa: Option<u32>,
     },
@@ -312,7 +312,7 @@ enum BenchWhat {
         /// Frame size, WIDTHxHEIGHT px.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
-        /// At most this many MSAA samples (default: 4 on a GPU, 1 on a software adapter).
+        /// At most this many MSAA samples (default: 4 where supported).
         #[arg(long)]
         msaa: Option<u32>,
     },

@@ -432,9 +432,7 @@ impl FaceSim {
             }
         }
         for (i, c) in self.cycles.iter().enumerate() {
-            if matches!(c.phase, Phase::Lowering | Phase::Pulling)
-                || self.external_v[i].is_some()
-            {
+            if matches!(c.phase, Phase::Lowering | Phase::Pulling) || self.external_v[i].is_some() {
                 window.push(i);
             }
         }

@@ -86,9 +86,8 @@ impl std::fmt::Display for FrameTimes {
     }
 }
 
-/// Times `frames` offscreen frames of `source` at `size` px seen by `camera`, drawn as the
-/// window draws them, with at most `max_samples` MSAA samples (`None`: the window's default,
-/// [`super::renderer::interactive_sample_cap`]).
+/// Times `frames` offscreen frames of `source` at `size` px seen by `camera`, with at
+/// most `max_samples` MSAA samples (`None`: the renderer's 4).
 pub fn bench_render(
     source: &mut dyn SceneSource,
     size: (u32, u32),
@@ -96,7 +95,7 @@ pub fn bench_render(
     camera: CameraSpec,
     max_samples: Option<u32>,
 ) -> Result<FrameTimes, RenderError> {
-    let mut offscreen = Offscreen::interactive(size, max_samples)?;
+    let mut offscreen = Offscreen::with_samples(size, max_samples)?;
     let camera = OrbitCamera::from_spec(&camera);
     let mut samples = Vec::with_capacity(frames);
     for k in 0..WARMUP_FRAMES + frames {

@@ -3,9 +3,7 @@
 use super::camera::OrbitCamera;
 use super::error::RenderError;
 use super::gpu::Gpu;
-use super::renderer::{
-    interactive_sample_cap, supported_sample_count, InstanceStyle, SceneRenderer,
-};
+use super::renderer::{supported_sample_count, InstanceStyle, SceneRenderer};
 use super::scene::RenderScene;
 
 /// Format of offscreen pictures (display values, as written to PNG).
@@ -59,20 +57,6 @@ impl Offscreen {
         size_px: (u32, u32),
         max_samples: Option<u32>,
     ) -> Result<Self, RenderError> {
-        Self::build(size_px, max_samples, false)
-    }
-
-    /// As [`Offscreen::with_samples`], drawing as the window does (`None`: the
-    /// [`interactive_sample_cap`] of the adapter): what `bench render` times.
-    pub fn interactive(size_px: (u32, u32), max_samples: Option<u32>) -> Result<Self, RenderError> {
-        Self::build(size_px, max_samples, true)
-    }
-
-    fn build(
-        size_px: (u32, u32),
-        max_samples: Option<u32>,
-        interactive: bool,
-    ) -> Result<Self, RenderError> {
         if size_px.0 == 0 || size_px.1 == 0 {
             return Err(RenderError::Invalid(format!(
                 "image size {}x{} must be at least 1x1",
@@ -80,12 +64,8 @@ impl Offscreen {
             )));
         }
         let gpu = Gpu::headless()?;
-        let cap = match (max_samples, interactive) {
-            (Some(n), _) => n,
-            (None, true) => interactive_sample_cap(&gpu.adapter),
-            (None, false) => u32::MAX,
-        };
-        let samples = supported_sample_count(&gpu.adapter, OFFSCREEN_FORMAT).min(cap.max(1));
+        let samples = supported_sample_count(&gpu.adapter, OFFSCREEN_FORMAT)
+            .min(max_samples.unwrap_or(u32::MAX).max(1));
         let renderer = SceneRenderer::init(&gpu.device, OFFSCREEN_FORMAT, samples, size_px);
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),

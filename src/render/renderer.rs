@@ -145,18 +145,6 @@ pub struct SceneRenderer {
     targets: Targets,
 }
 
-/// The MSAA cap of interactive drawing (the window and `bench render`) when none is asked
-/// for: [`MSAA_SAMPLES`] on a GPU, 1 on a software rasterizer (lavapipe, llvmpipe), which
-/// draws 4× MSAA at about half its 1× frame rate (N = 150 at 1280×720 on 2 cores: 15–19 fps
-/// against 33–42 fps). Snapshots keep [`MSAA_SAMPLES`]: a picture is not timed.
-pub fn interactive_sample_cap(adapter: &wgpu::Adapter) -> u32 {
-    if adapter.get_info().device_type == wgpu::DeviceType::Cpu {
-        1
-    } else {
-        MSAA_SAMPLES
-    }
-}
-
 /// The largest MSAA count up to [`MSAA_SAMPLES`] that `format` and the depth format support.
 pub fn supported_sample_count(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> u32 {
     let color = adapter.get_texture_format_features(format).flags;

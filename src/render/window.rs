@@ -21,7 +21,7 @@ use super::controls::{key_action, Action, ViewState, SINGLE_STEP_S};
 use super::error::RenderError;
 use super::gpu::Gpu;
 use super::panel;
-use super::renderer::{interactive_sample_cap, supported_sample_count, SceneRenderer};
+use super::renderer::{supported_sample_count, SceneRenderer};
 use super::scene::SceneSource;
 use super::script::ScriptStep;
 use super::snapshot::MAX_STEP_S;
@@ -42,8 +42,7 @@ pub struct WindowOptions {
     pub camera: Option<CameraSpec>,
     /// Scripted input, one step per frame; the window closes when the script says `quit`.
     pub script: Option<Vec<ScriptStep>>,
-    /// At most this many MSAA samples (`None`: 4 where supported on a GPU, 1 on a software
-    /// adapter; see [`interactive_sample_cap`]).
+    /// At most this many MSAA samples (`None`: 4 where supported).
     pub max_msaa_samples: Option<u32>,
 }
 
@@ -169,11 +168,8 @@ impl Gfx {
         config.format = format;
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&gpu.device, &config);
-        let samples = supported_sample_count(&gpu.adapter, format).min(
-            opts.max_msaa_samples
-                .unwrap_or_else(|| interactive_sample_cap(&gpu.adapter))
-                .max(1),
-        );
+        let samples = supported_sample_count(&gpu.adapter, format)
+            .min(opts.max_msaa_samples.unwrap_or(u32::MAX).max(1));
         let scene =
             SceneRenderer::init(&gpu.device, format, samples, (config.width, config.height));
         let ctx = egui::Context::default();
