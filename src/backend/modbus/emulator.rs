@@ -589,8 +589,10 @@ async fn serve(listener: std::net::TcpListener, shared: Arc<Shared>, unit_id: u8
             latency_s,
         }))
     };
-    let on_connected = |stream, addr| {
+    let on_connected = |stream: tokio::net::TcpStream, addr| {
         let svc = new_service.clone();
+        // Replies go out at once (no Nagle coalescing behind an unacknowledged segment).
+        let _ = stream.set_nodelay(true);
         async move { tokio_modbus::server::tcp::accept_tcp_connection(stream, addr, svc) }
     };
     let sh = shared.clone();
