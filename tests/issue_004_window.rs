@@ -22,8 +22,8 @@ key H
 quit
 ";
 
-#[test]
-fn scripted_window_session_applies_actions_and_quits_cleanly() {
+/// Whether a display is there; without one the test is skipped, except in CI (Xvfb).
+fn display_or_skip() -> bool {
     let has_display = ["DISPLAY", "WAYLAND_DISPLAY"]
         .iter()
         .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()));
@@ -33,6 +33,13 @@ fn scripted_window_session_applies_actions_and_quits_cleanly() {
             "CI must provide a display (Xvfb) for the window test"
         );
         eprintln!("skipped: no DISPLAY");
+    }
+    has_display
+}
+
+#[test]
+fn scripted_window_session_applies_actions_and_quits_cleanly() {
+    if !display_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");
@@ -137,15 +144,7 @@ fn without_a_display_the_viewer_falls_back_to_a_headless_picture() {
 
 #[test]
 fn run_opens_the_window_on_a_face_scenario_when_a_display_is_present() {
-    let has_display = ["DISPLAY", "WAYLAND_DISPLAY"]
-        .iter()
-        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()));
-    if !has_display {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must provide a display (Xvfb) for the window test"
-        );
-        eprintln!("skipped: no DISPLAY");
+    if !display_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().expect("temp dir");

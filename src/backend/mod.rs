@@ -12,6 +12,7 @@
 
 pub mod app;
 pub mod clock;
+pub mod delay;
 pub mod limits;
 pub mod modbus;
 pub mod plant;

@@ -10,13 +10,13 @@
 //!
 //! Arming is a no-op: a simulated valve is always live.
 
+use super::delay::DelayLine;
 use super::{Backend, BackendError, PlantTruth, Readings};
 use crate::control::model::PreparedModel;
 use crate::hydraulics::CylinderPlant;
 use crate::load::FrictionLoad;
 use crate::scenario::Scenario;
 use crate::sim::noise::PositionSensor;
-use std::collections::VecDeque;
 
 /// Simulated cylinders behind the [`Backend`] trait.
 #[derive(Debug, Clone)]
@@ -24,9 +24,8 @@ pub struct PlantBackend {
     plants: Vec<CylinderPlant>,
     sensors: Vec<PositionSensor>,
     loads: Vec<FrictionLoad>,
-    pending: Vec<VecDeque<f64>>,
+    pending: DelayLine,
     applied_v: Vec<f64>,
-    delay_samples: usize,
     substep_s: f64,
     model: PreparedModel,
 }
@@ -45,9 +44,8 @@ impl PlantBackend {
                 .map(|i| PositionSensor::new(scenario.sensor, scenario.seed, i))
                 .collect(),
             loads: scenario.loads.clone(),
-            pending: (0..n).map(|_| VecDeque::from(vec![0.0; delay])).collect(),
+            pending: DelayLine::new(n, delay),
             applied_v: vec![0.0; n],
-            delay_samples: delay,
             substep_s: scenario.plant_substep_s,
             model: PreparedModel::new(scenario.plant),
         }
@@ -73,10 +71,8 @@ impl Backend for PlantBackend {
     }
 
     fn disarm(&mut self) -> Result<(), BackendError> {
-        for (q, u) in self.pending.iter_mut().zip(&mut self.applied_v) {
-            q.iter_mut().for_each(|x| *x = 0.0);
-            *u = 0.0;
-        }
+        self.pending.clear();
+        self.applied_v.iter_mut().for_each(|u| *u = 0.0);
         Ok(())
     }
 
@@ -98,13 +94,7 @@ impl Backend for PlantBackend {
             )));
         }
         for (i, &u) in commands_v.iter().enumerate() {
-            self.applied_v[i] = if self.delay_samples == 0 {
-                u
-            } else {
-                let q = &mut self.pending[i];
-                q.push_back(u);
-                q.pop_front().unwrap_or(0.0)
-            };
+            self.applied_v[i] = self.pending.push(i, u);
         }
         Ok(())
     }

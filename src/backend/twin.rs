@@ -16,11 +16,11 @@
 //! The face is built and settled (every support set, the driven ones lowered) before the loop
 //! starts; the loop's time 0 is that moment. Arming is a no-op: a simulated valve is live.
 
+use super::delay::DelayLine;
 use super::{Backend, BackendError, PlantTruth, Readings};
 use crate::face::{FaceScenario, FaceSim};
 use crate::scenario::Scenario;
 use crate::sim::noise::PositionSensor;
-use std::collections::VecDeque;
 
 /// Longest simulated time allowed for setting and lowering the driven supports [s].
 const PREPARE_LIMIT_S: f64 = 30.0;
@@ -30,9 +30,8 @@ pub struct TwinBackend {
     sim: FaceSim,
     supports: Vec<usize>,
     sensors: Vec<PositionSensor>,
-    pending: Vec<VecDeque<f64>>,
+    pending: DelayLine,
     applied_v: Vec<f64>,
-    delay_samples: usize,
     /// Simulated time not yet stepped [s].
     debt_s: f64,
     /// Face time at the loop's t = 0 [s].
@@ -117,9 +116,8 @@ impl TwinBackend {
             sensors: (0..c)
                 .map(|k| PositionSensor::new(scenario.sensor, scenario.seed, k))
                 .collect(),
-            pending: (0..c).map(|_| VecDeque::from(vec![0.0; delay])).collect(),
+            pending: DelayLine::new(c, delay),
             applied_v: vec![0.0; c],
-            delay_samples: delay,
             debt_s: 0.0,
             t0_s: sim.time_s(),
             previous_v: supports.iter().map(|&i| sim.ram_stroke(i).1).collect(),
@@ -165,8 +163,8 @@ impl Backend for TwinBackend {
     }
 
     fn disarm(&mut self) -> Result<(), BackendError> {
+        self.pending.clear();
         for (k, &i) in self.supports.iter().enumerate() {
-            self.pending[k].iter_mut().for_each(|x| *x = 0.0);
             self.applied_v[k] = 0.0;
             self.sim.set_ram_command(i, 0.0);
         }
@@ -191,13 +189,7 @@ impl Backend for TwinBackend {
             )));
         }
         for (k, &u) in commands_v.iter().enumerate() {
-            self.applied_v[k] = if self.delay_samples == 0 {
-                u
-            } else {
-                let q = &mut self.pending[k];
-                q.push_back(u);
-                q.pop_front().unwrap_or(0.0)
-            };
+            self.applied_v[k] = self.pending.push(k, u);
             self.sim
                 .set_ram_command(self.supports[k], self.applied_v[k]);
         }

@@ -497,6 +497,21 @@ impl FaceSim {
         }
     }
 
+    /// Both legs of support `i` at the set pressure.
+    fn legs_set(&self, i: usize) -> bool {
+        let set = self.cfg.legs.set_pressure_pa * 0.999;
+        self.legs[i].iter().all(|l| l.pressures.cap_pa >= set)
+    }
+
+    /// Both legs of support `i` down by the lowering distance since its lowering began.
+    fn legs_down(&self, i: usize) -> bool {
+        let down = self.cfg.legs.lower_distance_m;
+        self.leg_states(i)
+            .iter()
+            .zip(self.cycles[i].legs_at_lowering_m)
+            .all(|(s, q0)| q0 - s.q_m >= down)
+    }
+
     fn leg_states(&self, i: usize) -> [StrokeState; 2] {
         let b = &self.face.world.bodies;
         let s = &self.face.supports[i];
@@ -513,7 +528,6 @@ impl FaceSim {
     /// Phase transitions and the sequencer.
     fn sequence(&mut self, t_s: f64) {
         let n = self.cfg.supports;
-        let legs_cfg = self.cfg.legs;
         for i in 0..n {
             if self.modes[i] == Mode::Frozen {
                 continue;
@@ -529,11 +543,7 @@ impl FaceSim {
                     if self.modes[i] != Mode::Full {
                         continue;
                     }
-                    let p = [
-                        self.legs[i][0].pressures.cap_pa,
-                        self.legs[i][1].pressures.cap_pa,
-                    ];
-                    if p.iter().all(|x| *x >= legs_cfg.set_pressure_pa * 0.999) {
+                    if self.legs_set(i) {
                         self.cycles[i].enter(Phase::Set, t_s);
                     } else if since > LEG_TIMEOUT_S {
                         self.events.push(format!("{t_s:.3} s: support {i} did not reach set pressure in {LEG_TIMEOUT_S} s"));
@@ -541,11 +551,7 @@ impl FaceSim {
                     }
                 }
                 Phase::Lowering => {
-                    let legs = self.leg_states(i);
-                    let down = legs
-                        .iter()
-                        .zip(self.cycles[i].legs_at_lowering_m)
-                        .all(|(s, q0)| q0 - s.q_m >= legs_cfg.lower_distance_m);
+                    let down = self.legs_down(i);
                     if down || since > LEG_TIMEOUT_S {
                         if !down {
                             self.events
@@ -608,35 +614,20 @@ impl FaceSim {
     /// An externally driven support: set, then (if asked) lowered and left down, its ram
     /// never under the face's own control.
     fn sequence_external(&mut self, i: usize, t_s: f64) {
-        let legs_cfg = self.cfg.legs;
+        let since = t_s - self.cycles[i].since_s;
         match self.cycles[i].phase {
-            Phase::Setting => {
-                let p = [
-                    self.legs[i][0].pressures.cap_pa,
-                    self.legs[i][1].pressures.cap_pa,
-                ];
-                let since = t_s - self.cycles[i].since_s;
-                if p.iter().all(|x| *x >= legs_cfg.set_pressure_pa * 0.999) || since > LEG_TIMEOUT_S
-                {
-                    self.cycles[i].enter(Phase::Set, t_s);
-                }
+            Phase::Setting if self.legs_set(i) || since > LEG_TIMEOUT_S => {
+                self.cycles[i].enter(Phase::Set, t_s);
             }
             Phase::Set if self.external_lowered[i] => {
                 let legs = self.leg_states(i);
                 self.cycles[i].legs_at_lowering_m = [legs[0].q_m, legs[1].q_m];
                 self.cycles[i].enter(Phase::Lowering, t_s);
             }
-            Phase::Lowering => {
-                let legs = self.leg_states(i);
-                let down = legs
-                    .iter()
-                    .zip(self.cycles[i].legs_at_lowering_m)
-                    .all(|(s, q0)| q0 - s.q_m >= legs_cfg.lower_distance_m);
-                if down || t_s - self.cycles[i].since_s > LEG_TIMEOUT_S {
-                    // "Pulling" with no reference: down, ungripped, the ram driven from outside.
-                    self.cycles[i].reference = None;
-                    self.cycles[i].enter(Phase::Pulling, t_s);
-                }
+            Phase::Lowering if self.legs_down(i) || since > LEG_TIMEOUT_S => {
+                // "Pulling" with no reference: down, ungripped, the ram driven from outside.
+                self.cycles[i].reference = None;
+                self.cycles[i].enter(Phase::Pulling, t_s);
             }
             _ => {}
         }

@@ -29,20 +29,8 @@ pub const CASE_METRICS: [&str; 13] = [
     "mean_base_travel_mm",
 ];
 
-const CYCLE_METRICS: [&str; 12] = [
-    "conveyor_ht_max_mm",
-    "conveyor_ht_rms_mm",
-    "conveyor_lsq_max_mm",
-    "conveyor_lsq_rms_mm",
-    "supports_ht_max_mm",
-    "supports_ht_rms_mm",
-    "supports_lsq_max_mm",
-    "supports_lsq_rms_mm",
-    "pull_max_error_mm",
-    "pull_rms_error_mm",
-    "sync_max_mm",
-    "sync_mean_mm",
-];
+/// Per-cycle figures: the case metrics without the mean base travel.
+const CYCLE_METRICS: &[&str] = CASE_METRICS.split_last().expect("not empty").1;
 
 fn cycle_values(c: &crate::face::run::CycleMetrics) -> [f64; 12] {
     let n = c.pulls.len().max(1) as f64;
@@ -119,7 +107,7 @@ fn schema() -> String {
              case_id INTEGER NOT NULL, support INTEGER NOT NULL, base_offset_mm REAL,
              pan_offset_mm REAL, PRIMARY KEY (case_id, support));",
         cols(&CASE_METRICS),
-        cols(&CYCLE_METRICS)
+        cols(CYCLE_METRICS)
     )
 }
 
