@@ -4,7 +4,7 @@
 //!
 //! | path | what |
 //! |---|---|
-//! | `/face/support/017/<link>` | a support link's pose (every logged step it moved) and, static, its collision geometry coloured by part |
+//! | `/face/support/017/<link>` | a support link's pose (every logged step it has moved by more than 20 µm or turned by about 40 µrad since its last logged pose) and, static, its collision geometry coloured by part |
 //! | `/face/pan/017/<link>` | the same for its line pan |
 //! | `/face/support/017/ram/stroke_m`, `…/cap_pressure_pa`, `…/rod_pressure_pa`, `…/command_v`, `…/error_m` | the advancing cylinder's scalars (logged when one of the support's channels changed) |
 //! | `/face/support/017/legs/cap_pressure_pa`, `/face/support/017/phase` | mean leg pressure; the cycle phase (0 set, 1 setting, 2 lowering, 3 pulling, 4 pushing) |
@@ -110,7 +110,7 @@ impl RerunObserver {
         Ok(())
     }
 
-    /// Log the current state; `last` forces every channel (the run's final row).
+    /// Log the current state; `last` forces every scalar channel (the run's final row).
     fn log_step(&mut self, sim: &FaceSim, last: bool) -> Result<(), OutputError> {
         let world = &sim.face.world;
         let mut k = 0;
@@ -134,7 +134,7 @@ impl RerunObserver {
                 if first {
                     self.last_pose.push(key);
                 }
-                if first || self.last_pose[k] != key {
+                if first || moved(&self.last_pose[k], &key) {
                     log.log_transform(&entity(sim, i, name), pose)
                         .map_err(to_output)?;
                     self.last_pose[k] = key;
@@ -251,4 +251,16 @@ impl FaceObserver for RerunObserver {
         };
         step.and(close)
     }
+}
+
+/// A logged pose is renewed when the body has moved by more than [`POSE_TOLERANCE_M`] or turned
+/// by more than about 2·[`POSE_TOLERANCE_RAD`]: a resting body's sub-micrometre solver jitter is
+/// not logged (it made most of a long recording), a visible motion always is.
+const POSE_TOLERANCE_M: f32 = 2e-5;
+/// See [`POSE_TOLERANCE_M`] (quaternion components, ≈ half the angle in rad).
+const POSE_TOLERANCE_RAD: f32 = 2e-5;
+
+fn moved(last: &[f32; 7], now: &[f32; 7]) -> bool {
+    (0..3).any(|k| (last[k] - now[k]).abs() > POSE_TOLERANCE_M)
+        || (3..7).any(|k| (last[k] - now[k]).abs() > POSE_TOLERANCE_RAD)
 }
