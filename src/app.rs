@@ -36,9 +36,9 @@ pub enum AppError {
     /// The twin backend could not be built.
     #[error(transparent)]
     TwinBackend(#[from] crate::backend::twin::TwinBackendError),
-    /// The twin backend stopped a run.
+    /// A backend stopped a run (its results up to there are written).
     #[error("{0}")]
-    Twin(String),
+    Stopped(String),
 }
 
 /// What `facetwin run` ran.
@@ -102,11 +102,7 @@ pub fn run_face_scenario(
     controller: Option<ControllerKind>,
     log: Option<&LogTarget>,
 ) -> Result<FaceMetrics, AppError> {
-    let mut cfg = FaceScenario::load(scenario)?;
-    if let Some(kind) = controller {
-        cfg.rams.controller_kind = kind;
-    }
-    let mut sim = FaceSim::new(cfg)?;
+    let mut sim = FaceSim::new(load_face(scenario, controller)?)?;
     let mut csv = CsvObserver::new(out)?;
     let logger = open_logger(log)?;
     match logger {
@@ -145,12 +141,60 @@ pub fn run_scenario(
     controller: Option<ControllerKind>,
     log: Option<&LogTarget>,
 ) -> Result<RunMetrics, AppError> {
-    let mut s = Scenario::load(scenario)?;
+    let s = load_scenario(scenario, controller)?;
+    let mut plant = crate::backend::PlantBackend::from_scenario(&s);
+    run_on_backend(&s, &mut plant, out, log)
+}
+
+/// `facetwin run <scenario> --twin <face>`: the scenario's controllers drive the rams of
+/// `supports` (empty: the middle two) of the face's rapier twin through the backend trait
+/// ([`crate::backend::TwinBackend`]), with the same loop, outputs and log as a plant run.
+pub fn run_scenario_on_twin(
+    scenario: &Path,
+    face: &Path,
+    supports: &[usize],
+    out: &Path,
+    controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
+) -> Result<RunMetrics, AppError> {
+    let s = load_scenario(scenario, controller)?;
+    let mut twin = crate::backend::TwinBackend::new(FaceScenario::load(face)?, &s, supports)?;
+    run_on_backend(&s, &mut twin, out, log)
+}
+
+/// A cylinder scenario with its controller replaced by `controller` when given.
+fn load_scenario(path: &Path, controller: Option<ControllerKind>) -> Result<Scenario, AppError> {
+    let mut s = Scenario::load(path)?;
     if let Some(kind) = controller {
         s.controller_kind = kind;
     }
+    Ok(s)
+}
+
+/// A face scenario with its rams' controller replaced by `controller` when given.
+pub fn load_face(
+    path: &Path,
+    controller: Option<ControllerKind>,
+) -> Result<FaceScenario, AppError> {
+    let mut cfg = FaceScenario::load(path)?;
+    if let Some(kind) = controller {
+        cfg.rams.controller_kind = kind;
+    }
+    Ok(cfg)
+}
+
+/// The run loop of `s` on `backend` in simulated time, then `DIR/timeseries.csv`,
+/// `DIR/metrics.json` and the log. The log target is opened before the run, so a missing
+/// viewer fails fast; when anything fails after that, the error is logged to `/events` and the
+/// logger is dropped before the error is returned: the `.rrd` is complete either way.
+fn run_on_backend(
+    s: &Scenario,
+    backend: &mut dyn crate::backend::Backend,
+    out: &Path,
+    log: Option<&LogTarget>,
+) -> Result<RunMetrics, AppError> {
     let logger = open_logger(log)?;
-    let result = simulate_and_write(&s, out, logger.as_ref());
+    let result = loop_and_write(s, backend, out, logger.as_ref());
     if let Some(logger) = logger {
         match &result {
             Ok(_) => {
@@ -167,64 +211,36 @@ pub fn run_scenario(
     result
 }
 
-/// `facetwin run <scenario> --twin <face>`: the scenario's controllers drive the rams of
-/// `supports` (empty: the middle two) of the face's rapier twin through the backend trait
-/// ([`crate::backend::TwinBackend`]), with the same loop, outputs and log as a plant run.
-pub fn run_scenario_on_twin(
-    scenario: &Path,
-    face: &Path,
-    supports: &[usize],
+fn loop_and_write(
+    s: &Scenario,
+    backend: &mut dyn crate::backend::Backend,
     out: &Path,
-    controller: Option<ControllerKind>,
-    log: Option<&LogTarget>,
+    logger: Option<&RunLogger>,
 ) -> Result<RunMetrics, AppError> {
-    let mut s = Scenario::load(scenario)?;
-    if let Some(kind) = controller {
-        s.controller_kind = kind;
-    }
-    let face_cfg = FaceScenario::load(face)?;
-    let mut twin = crate::backend::TwinBackend::new(face_cfg, &s, supports)?;
-    let logger = open_logger(log)?;
     let mut controllers = s.build_controllers();
     let mut clock = crate::backend::SimulatedClock {
         period_s: s.control_period_s,
     };
     let outcome = sim::run_loop(
-        &sim::LoopSettings::from_scenario(&s),
-        &mut twin,
+        &sim::LoopSettings::from_scenario(s),
+        backend,
         &mut controllers,
         &mut clock,
         None,
         &mut sim::NoSink,
     );
     let m = metrics::compute(&outcome.recording, &s.name, s.controller_kind.as_str());
-    if let Some(logger) = &logger {
+    if let Some(logger) = logger {
         recording_log::log_recording(logger, &outcome.recording, &s.name)?;
     }
     output::write_run(out, &outcome.recording, &m)?;
-    if let Some(logger) = logger {
-        logger.flush_and_close()?;
-    }
     if let Some((k, t, reason)) = outcome.trip {
-        return Err(AppError::Twin(format!(
-            "the twin stopped at sample {k} (t = {t:.3} s): {reason}; results up to there are in {}",
+        return Err(AppError::Stopped(format!(
+            "{} stopped at sample {k} (t = {t:.3} s): {reason}; results up to there are in {}",
+            backend.describe(),
             out.display()
         )));
     }
-    Ok(m)
-}
-
-fn simulate_and_write(
-    s: &Scenario,
-    out: &Path,
-    logger: Option<&RunLogger>,
-) -> Result<RunMetrics, AppError> {
-    let rec = sim::simulate(s);
-    let m = metrics::compute(&rec, &s.name, s.controller_kind.as_str());
-    if let Some(logger) = logger {
-        recording_log::log_recording(logger, &rec, &s.name)?;
-    }
-    output::write_run(out, &rec, &m)?;
     Ok(m)
 }
 

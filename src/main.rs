@@ -503,24 +503,14 @@ fn run(cli: Cli) -> Result<()> {
             size,
             camera,
         }) => {
-            match scenario {
-                Some(path) => {
-                    let cfg = facetwin::face::FaceScenario::load(&path)
-                        .with_context(|| format!("loading {}", path.display()))?;
-                    let n = cfg.supports;
-                    let sim = facetwin::face::FaceSim::new(cfg)
-                        .with_context(|| format!("building {}", path.display()))?;
-                    let mut source = facetwin::face::scene::FaceScene::new(sim);
-                    let camera =
-                        camera.unwrap_or_else(|| facetwin::face::scene::overview_camera(n));
-                    render::snapshot(&mut source, at, size, camera, &out)
-                }
-                None => {
-                    let camera = camera
-                        .unwrap_or_else(|| CameraSpec::overview(demo_supports, SUPPORT_PITCH_M));
-                    render::snapshot(&mut DemoFace::new(demo_supports), at, size, camera, &out)
-                }
-            }
+            let (mut source, default_camera, _) = scene_source(scenario.as_deref(), demo_supports)?;
+            render::snapshot(
+                source.as_mut(),
+                at,
+                size,
+                camera.unwrap_or(default_camera),
+                &out,
+            )
             .with_context(|| format!("snapshot to {}", out.display()))?;
             eprintln!("wrote {}", out.display());
         }
@@ -553,22 +543,11 @@ fn run(cli: Cli) -> Result<()> {
         }) => {
             let (mut source, camera, what): (Box<dyn render::SceneSource>, _, _) = match scenario {
                 Some(path) => {
-                    let text = std::fs::read_to_string(&path)
-                        .with_context(|| format!("reading {}", path.display()))?;
-                    let mut table: toml::Table = text
-                        .parse()
-                        .with_context(|| format!("parsing {}", path.display()))?;
-                    table.insert("supports".into(), toml::Value::Integer(supports as i64));
-                    let cfg = facetwin::face::FaceScenario::from_toml(&table.to_string(), &path)
+                    let n = toml::Value::Integer(supports as i64);
+                    let cfg = facetwin::face::FaceScenario::load_with(&path, &[("supports", n)])
                         .with_context(|| format!("{} with {supports} supports", path.display()))?;
-                    let camera = facetwin::face::scene::overview_camera(supports);
-                    let sim = facetwin::face::FaceSim::new(cfg)
-                        .with_context(|| format!("building {}", path.display()))?;
-                    (
-                        Box::new(facetwin::face::scene::FaceScene::new(sim)) as _,
-                        camera,
-                        format!("the {} twin", path.display()),
-                    )
+                    let (source, camera, _) = face_scene(cfg)?;
+                    (source, camera, format!("the {} twin", path.display()))
                 }
                 None => (
                     Box::new(DemoFace::new(supports)) as _,
@@ -587,25 +566,46 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
-/// A face scenario's simulation as the viewer's source, with its overview camera.
-fn face_source(
-    path: &std::path::Path,
-    controller: Option<ControllerKind>,
+/// A face's twin as the renderer's source, with its overview camera and a window title.
+fn face_scene(
+    cfg: facetwin::face::FaceScenario,
 ) -> Result<(Box<dyn render::SceneSource>, CameraSpec, String)> {
-    let mut cfg = facetwin::face::FaceScenario::load(path)
-        .with_context(|| format!("loading {}", path.display()))?;
-    if let Some(kind) = controller {
-        cfg.rams.controller_kind = kind;
-    }
     let camera = facetwin::face::scene::overview_camera(cfg.supports);
     let title = format!("facetwin — {}", cfg.name);
+    let source = cfg.source.clone();
     let sim = facetwin::face::FaceSim::new(cfg)
-        .with_context(|| format!("building {}", path.display()))?;
+        .with_context(|| format!("building {}", source.display()))?;
     Ok((
         Box::new(facetwin::face::scene::FaceScene::new(sim)),
         camera,
         title,
     ))
+}
+
+/// The twin of a face scenario (with its rams' controller replaced when given).
+fn face_source(
+    path: &std::path::Path,
+    controller: Option<ControllerKind>,
+) -> Result<(Box<dyn render::SceneSource>, CameraSpec, String)> {
+    face_scene(
+        facetwin::app::load_face(path, controller)
+            .with_context(|| format!("loading {}", path.display()))?,
+    )
+}
+
+/// The twin of `scenario`, or without one a synthetic face of `demo_supports` supports.
+fn scene_source(
+    scenario: Option<&std::path::Path>,
+    demo_supports: usize,
+) -> Result<(Box<dyn render::SceneSource>, CameraSpec, String)> {
+    match scenario {
+        Some(path) => face_source(path, None),
+        None => Ok((
+            Box::new(DemoFace::new(demo_supports)),
+            CameraSpec::overview(demo_supports, SUPPORT_PITCH_M),
+            "facetwin — demo face".to_string(),
+        )),
+    }
 }
 
 fn view(
@@ -621,14 +621,7 @@ fn view(
         .map(|p| render::read_script(&p))
         .transpose()
         .context("reading the script")?;
-    let (source, default_camera, title): (Box<dyn render::SceneSource>, _, _) = match &scenario {
-        Some(path) => face_source(path, None)?,
-        None => (
-            Box::new(DemoFace::new(demo_supports)),
-            CameraSpec::overview(demo_supports, SUPPORT_PITCH_M),
-            "facetwin — demo face".to_string(),
-        ),
-    };
+    let (source, default_camera, title) = scene_source(scenario.as_deref(), demo_supports)?;
     let opts = render::WindowOptions {
         size,
         camera: Some(camera.unwrap_or(default_camera)),
@@ -646,14 +639,8 @@ fn view(
         }
         Err(e) if e.is_no_display() => {
             eprintln!("{e}; rendering headless to {}", headless_out.display());
-            let (mut source, default_camera, _) = match &scenario {
-                Some(path) => face_source(path, None)?,
-                None => (
-                    Box::new(DemoFace::new(demo_supports)) as Box<dyn render::SceneSource>,
-                    CameraSpec::overview(demo_supports, SUPPORT_PITCH_M),
-                    String::new(),
-                ),
-            };
+            // The window took the source: build it again for the picture.
+            let (mut source, default_camera, _) = scene_source(scenario.as_deref(), demo_supports)?;
             render::snapshot(
                 source.as_mut(),
                 0.0,

@@ -431,6 +431,19 @@ impl FaceScenario {
         Self::from_toml(&read_file(path)?, path)
     }
 
+    /// Read `path`, set each dotted key of `overrides` (e.g. `("supports", 150)`), validate.
+    pub fn load_with(
+        path: &Path,
+        overrides: &[(&str, toml::Value)],
+    ) -> Result<Self, ScenarioError> {
+        let mut table: toml::Table = parse_toml(&read_file(path)?, path)?;
+        for (key, value) in overrides {
+            set_dotted(&mut table, key, value.clone())
+                .map_err(|m| Checker { path }.fail(key, m))?;
+        }
+        Self::from_toml(&table.to_string(), path)
+    }
+
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let raw: FaceFile = parse_toml(text, path)?;
@@ -622,4 +635,31 @@ fn resolve(p: &Path) -> PathBuf {
     } else {
         p.to_path_buf()
     }
+}
+
+/// Set `a.b.c = value` in `table`, creating the intermediate tables.
+pub(crate) fn set_dotted(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut t = table;
+    for p in parts {
+        if p.is_empty() {
+            return Err("empty key segment".into());
+        }
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    if last.is_empty() {
+        return Err("empty key segment".into());
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
 }

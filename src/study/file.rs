@@ -24,6 +24,7 @@
 //! rejects is an error naming the study file, the axis and the scenario key.
 
 use super::StudyError;
+use crate::face::config::set_dotted;
 use crate::face::FaceScenario;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -416,29 +417,6 @@ impl Study {
             },
         })
     }
-}
-
-/// Set `a.b.c = value` in `table`, creating the intermediate tables.
-fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().ok_or("empty key")?;
-    let mut t = table;
-    for p in parts {
-        if p.is_empty() {
-            return Err("empty key segment".into());
-        }
-        let entry = t
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("`{p}` is not a table"))?;
-    }
-    if last.is_empty() {
-        return Err("empty key segment".into());
-    }
-    t.insert(last.to_string(), value);
-    Ok(())
 }
 
 /// `base` relative to the study file's folder, else as given, else from the crate root.
