@@ -231,7 +231,12 @@ impl Backend for TwinBackend {
                 self.previous_v[k] = v;
             }
         }
-        if !self.sim.all_finite() {
+        // the driven rams carry the loop: a non-finite stroke is a divergence it would see
+        if self
+            .supports
+            .iter()
+            .any(|&i| !self.sim.ram_stroke(i).0.is_finite())
+        {
             return Err(BackendError::Transport {
                 what: "twin".into(),
                 message: format!("diverged at t = {:.3} s", self.sim.time_s() - self.t0_s),

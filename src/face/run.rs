@@ -143,6 +143,8 @@ pub struct FaceSim {
     ram_command_v: Vec<f64>,
     ram_error_m: Vec<f64>,
     tracking: Vec<TrackingEstimate>,
+    /// Last step's estimates, the neighbours' input to this step's sync term.
+    previous_tracking: Vec<TrackingEstimate>,
     modes: Vec<Mode>,
     /// Base friction coefficient of each support.
     pub friction: Vec<f64>,
@@ -243,6 +245,7 @@ impl FaceSim {
             ram_command_v: vec![0.0; n],
             ram_error_m: vec![0.0; n],
             tracking: vec![TrackingEstimate::default(); n],
+            previous_tracking: vec![TrackingEstimate::default(); n],
             modes: vec![Mode::Frozen; n],
             friction,
             step: 0,
@@ -787,7 +790,7 @@ impl FaceSim {
         let sub = self.cfg.hydraulic_substep_s;
         let legs_cfg = self.cfg.legs;
         let n = self.cfg.supports;
-        let previous = self.tracking.clone();
+        self.previous_tracking.clone_from(&self.tracking);
         let mut neighbours = Vec::with_capacity(2);
         for i in 0..n {
             if self.modes[i] == Mode::Frozen {
@@ -801,7 +804,7 @@ impl FaceSim {
                 neighbours.clear();
                 for j in [i.wrapping_sub(1), i + 1] {
                     if j < n && self.cycles[j].phase == self.cycles[i].phase {
-                        neighbours.push(previous[j]);
+                        neighbours.push(self.previous_tracking[j]);
                     }
                 }
                 let measured = self.sensors[i].measure(ram.q_m);
