@@ -145,6 +145,14 @@ pub struct SceneRenderer {
     targets: Targets,
 }
 
+/// Where a scene pipeline draws: its layout, colour format and MSAA count.
+#[derive(Clone, Copy)]
+struct PipelineTarget<'a> {
+    layout: &'a wgpu::PipelineLayout,
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+}
+
 /// The largest MSAA count up to [`MSAA_SAMPLES`] that `format` and the depth format support.
 pub fn supported_sample_count(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> u32 {
     let color = adapter.get_texture_format_features(format).flags;
@@ -263,45 +271,36 @@ impl SceneRenderer {
         let instance_attributes = wgpu::vertex_attr_array![
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
         ];
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("scene mesh pipeline"),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Vertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &vertex_attributes,
-                    }),
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &instance_attributes,
-                    }),
-                ],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(Self::depth_state(true)),
-            multisample: wgpu::MultisampleState {
-                count: sample_count,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &[Some(format.into())],
+        let buffers = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &vertex_attributes,
             }),
-            multiview_mask: None,
-            cache: None,
-        })
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &instance_attributes,
+            }),
+        ];
+        let primitive = wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        };
+        let target = PipelineTarget {
+            layout,
+            format,
+            sample_count,
+        };
+        Self::scene_pipeline(
+            device,
+            "scene mesh pipeline",
+            &shader,
+            &buffers,
+            primitive,
+            target,
+        )
     }
 
     fn line_pipeline(
@@ -312,33 +311,60 @@ impl SceneRenderer {
     ) -> wgpu::RenderPipeline {
         let shader = device.create_shader_module(wgpu::include_wgsl!("../../shaders/line.wgsl"));
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        let buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attributes,
+        })];
+        let primitive = wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::LineList,
+            ..Default::default()
+        };
+        let target = PipelineTarget {
+            layout,
+            format,
+            sample_count,
+        };
+        Self::scene_pipeline(
+            device,
+            "scene line pipeline",
+            &shader,
+            &buffers,
+            primitive,
+            target,
+        )
+    }
+
+    /// A pipeline of the scene pass: `vs_main` / `fs_main` of `shader`, depth-tested and
+    /// written, drawn into `target`'s format at its MSAA count.
+    fn scene_pipeline(
+        device: &wgpu::Device,
+        label: &str,
+        shader: &wgpu::ShaderModule,
+        buffers: &[Option<wgpu::VertexBufferLayout>],
+        primitive: wgpu::PrimitiveState,
+        target: PipelineTarget,
+    ) -> wgpu::RenderPipeline {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("scene line pipeline"),
-            layout: Some(layout),
+            label: Some(label),
+            layout: Some(target.layout),
             vertex: wgpu::VertexState {
-                module: &shader,
+                module: shader,
                 entry_point: Some("vs_main"),
                 compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<LineVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
+                buffers,
             },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..Default::default()
-            },
+            primitive,
             depth_stencil: Some(Self::depth_state(true)),
             multisample: wgpu::MultisampleState {
-                count: sample_count,
+                count: target.sample_count,
                 ..Default::default()
             },
             fragment: Some(wgpu::FragmentState {
-                module: &shader,
+                module: shader,
                 entry_point: Some("fs_main"),
                 compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &[Some(format.into())],
+                targets: &[Some(target.format.into())],
             }),
             multiview_mask: None,
             cache: None,
