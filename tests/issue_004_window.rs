@@ -37,6 +37,27 @@ fn display_or_skip() -> bool {
     has_display
 }
 
+/// `facetwin view ARGS --size 320x200 --headless-out PNG` with no display: its stderr, after
+/// asserting it succeeded; `None` (skipped) where no graphics adapter exists outside CI.
+fn view_without_display(args: &[&str], png: &std::path::Path) -> Option<String> {
+    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .arg("view")
+        .args(args)
+        .args(["--size", "320x200", "--headless-out"])
+        .arg(png)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run facetwin view");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    if err.contains("no graphics adapter") && std::env::var_os("CI").is_none() {
+        eprintln!("skipped: no graphics adapter");
+        return None;
+    }
+    assert!(out.status.success(), "exit {}\nstderr:\n{err}", out.status);
+    Some(err)
+}
+
 #[test]
 fn scripted_window_session_applies_actions_and_quits_cleanly() {
     if !display_or_skip() {
@@ -118,26 +139,9 @@ fn scripted_window_session_applies_actions_and_quits_cleanly() {
 fn without_a_display_the_viewer_falls_back_to_a_headless_picture() {
     let dir = tempfile::tempdir().expect("temp dir");
     let png = dir.path().join("fallback.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
-        .args([
-            "view",
-            "--demo-supports",
-            "4",
-            "--size",
-            "320x200",
-            "--headless-out",
-        ])
-        .arg(&png)
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .expect("run facetwin view");
-    let err = String::from_utf8_lossy(&out.stderr);
-    if err.contains("no graphics adapter") && std::env::var_os("CI").is_none() {
-        eprintln!("skipped: no graphics adapter");
+    let Some(err) = view_without_display(&["--demo-supports", "4"], &png) else {
         return;
-    }
-    assert!(out.status.success(), "exit {}\nstderr:\n{err}", out.status);
+    };
     assert!(err.contains("no display"), "no fallback notice in:\n{err}");
     assert!(png.exists(), "fallback picture not written");
 }
@@ -203,18 +207,9 @@ fn view_of_a_face_scenario_without_a_display_writes_its_picture() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/fixtures/face-small.toml"
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_facetwin"))
-        .args(["view", face, "--size", "320x200", "--headless-out"])
-        .arg(&png)
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .expect("run facetwin view");
-    let err = String::from_utf8_lossy(&out.stderr);
-    if err.contains("no graphics adapter") && std::env::var_os("CI").is_none() {
-        eprintln!("skipped: no graphics adapter");
+    let Some(err) = view_without_display(&[face], &png) else {
         return;
-    }
-    assert!(out.status.success(), "exit {}\nstderr:\n{err}", out.status);
+    };
+    assert!(err.contains("no display"), "no fallback notice in:\n{err}");
     assert!(png.is_file() && std::fs::metadata(&png).unwrap().len() > 1000);
 }

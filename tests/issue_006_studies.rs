@@ -287,19 +287,21 @@ fn resume_after_kill_loses_and_duplicates_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let file = four_cases(dir.path());
     let db = dir.path().join("killed.sqlite");
-    let exe = env!("CARGO_BIN_EXE_facetwin");
-    let start = |jobs: &str| {
-        Command::new(exe)
-            .args(["study", "run"])
+    // `facetwin study run FILE --db DB --quiet`, with `--jobs 1` for the run to be killed
+    let study_run = |one_worker: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_facetwin"));
+        c.args(["study", "run"])
             .arg(&file)
             .arg("--db")
             .arg(&db)
-            .args(["--jobs", jobs, "--quiet"])
-            .spawn()
-            .unwrap()
+            .arg("--quiet");
+        if one_worker {
+            c.args(["--jobs", "1"]);
+        }
+        c
     };
     // one worker, killed (SIGKILL) once the first case is stored and the second is in flight
-    let mut child = start("1");
+    let mut child = study_run(true).spawn().unwrap();
     let t0 = Instant::now();
     loop {
         if db.exists() && stored(&db).0 >= 1 {
@@ -322,14 +324,7 @@ fn resume_after_kill_loses_and_duplicates_nothing() {
         "every stored case is whole (its parameters too)"
     );
     // resume: the stored cases are skipped, the rest run, the result is the uninterrupted one
-    let out = Command::new(exe)
-        .args(["study", "run"])
-        .arg(&file)
-        .arg("--db")
-        .arg(&db)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let out = study_run(false).output().unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -344,14 +339,8 @@ fn resume_after_kill_loses_and_duplicates_nothing() {
     assert_eq!((n, distinct, params), (4, 4, 8));
     assert_eq!(&results_without_timing(&db), whole);
     // a third run has nothing left to do
-    let out = Command::new(exe)
-        .args(["study", "run"])
-        .arg(&file)
-        .arg("--db")
-        .arg(&db)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let out = study_run(false).output().unwrap();
+    assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("4 already done, 0 run"));
 }
 
