@@ -40,23 +40,42 @@ fn roc_step(c: &mut Criterion) {
     let s = paper_sim();
     let mut roc = RocController::new(s.roc_config());
     roc.reset(0.05);
-    let mut k = 0u64;
+    // Tracking one period of a slow sine (0.24 Hz at 1 kHz) with the measurement 2 ms behind:
+    // the controller works unsaturated and adapts every step. Tabulated, so that the timing
+    // holds the controller alone.
+    let w = std::f64::consts::TAU / 4.096;
+    let sample = |t: f64| ReferenceSample {
+        position_m: 0.05 + 0.01 * (w * t).sin(),
+        velocity_m_s: 0.01 * w * (w * t).cos(),
+        acceleration_m_s2: -0.01 * w * w * (w * t).sin(),
+        jerk_m_s3: -0.01 * w * w * w * (w * t).cos(),
+    };
+    let table: Vec<(f64, ReferenceSample)> = (0..4096)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            (sample(t - 2e-3).position_m, sample(t))
+        })
+        .collect();
+    let mut k = 0usize;
+    let mut saturated = 0usize;
     c.bench_function("roc_step", |b| {
         b.iter(|| {
-            k += 1;
-            let t = k as f64 * 1e-3;
-            let y = 0.05 + 0.01 * (t * 0.7).sin();
-            black_box(roc.update(&ControlInput {
-                t_s: t,
+            k = (k + 1) & 4095;
+            let (y, reference) = table[k];
+            let out = roc.update(&ControlInput {
+                t_s: k as f64 * 1e-3,
                 measured_position_m: black_box(y),
-                reference: ReferenceSample {
-                    position_m: 0.05,
-                    ..Default::default()
-                },
+                reference,
                 neighbours: &[],
-            }))
+            });
+            saturated += usize::from(out.command_v.abs() >= 10.0);
+            black_box(out)
         })
     });
+    assert!(
+        saturated == 0,
+        "the benchmark's ROC saturated {saturated} times"
+    );
 }
 
 fn paper_sim_run(c: &mut Criterion) {

@@ -18,6 +18,7 @@ pub mod control;
 pub mod face;
 pub mod hydraulics;
 pub mod load;
+pub mod math;
 pub mod metrics;
 pub mod output;
 pub mod paper;

@@ -61,6 +61,12 @@ fn out_of_range_value_names_the_key() {
     assert!(e.contains("controller.roc.hod.lambdas"), "{e}");
     let e = error_of(&shipped().replace("friction_n = 20000.0", "friction_n = nan"));
     assert!(e.contains("load[1].friction_n"), "{e}");
+    // nodes narrower than a quarter of their spacing (0.5 here) would leave gaps
+    let e = error_of(&shipped().replace("width = 0.5", "width = 0.1"));
+    assert!(
+        e.contains("controller.roc.nnc.width") && e.contains("quarter of the centre spacing"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -16,8 +16,17 @@
 //! z_i ← z_i + τ·v_i + Σ_{s=2}^{n−i} τ^s/s!·z_{i+s}, and keeps the accuracy of the continuous
 //! differentiator (τ^{n+1−i} scaling) where Euler loses one order per state. Each sample can be
 //! split into `substeps` internal steps with the measurement held.
-
-use super::signed_power::signed_power;
+//!
+//! Evaluation. Every line's argument is fixed by the first line's error e = z_0 − y alone:
+//! z_i − v_{i−1} = λ_i·L^{…}·|z_{i−1} − v_{i−2}|^{…}·sign(…), so by induction
+//!
+//! z_i − v_{i−1} = c_{i−1}·|e|^{(n+1−i)/(n+1)}·sign(e),  v_i = −c_i·|e|^{(n−i)/(n+1)}·sign(e) + z_{i+1}
+//!
+//! with c_0 = λ_1·L^{1/(n+1)} and c_i = λ_{i+1}·L^{1/(n+1−i)}·c_{i−1}^{(n−i)/(n+1−i)}: the
+//! recursive form and Levant's non-recursive form are the same differentiator. The lines are
+//! evaluated that way, from one root r = |e|^{1/(n+1)} and its powers r^k (for n = 3 two square
+//! roots), instead of a chain of n dependent fractional powers; it is also free of the
+//! cancellation in z_i − v_{i−1} when z_i is large against the correction.
 use serde::Serialize;
 
 /// Highest supported order.
@@ -37,7 +46,8 @@ pub enum Discretisation {
 pub struct LevantDifferentiator {
     order: usize,
     z: [f64; MAX_ORDER + 1],
-    scaled_gain: [f64; MAX_ORDER + 1],
+    /// c_0 … c_n of the module doc: line i is −c_i·|e|^{(n−i)/(n+1)}·sign(e) + z_{i+1}.
+    line_gain: [f64; MAX_ORDER + 1],
     /// τ^s/s! for s = 0 … n (the Taylor coefficients of the homogeneous discretisation).
     taylor: [f64; MAX_ORDER + 1],
     step_s: f64,
@@ -58,10 +68,17 @@ impl LevantDifferentiator {
         substeps: usize,
         discretisation: Discretisation,
     ) -> Self {
-        let mut scaled_gain = [0.0; MAX_ORDER + 1];
+        let mut line_gain = [0.0; MAX_ORDER + 1];
         for i in 0..=order {
-            // line i carries L^{1/(n+1−i)}
-            scaled_gain[i] = lambdas[i] * lipschitz.powf(1.0 / (order + 1 - i) as f64);
+            // line i carries λ_{i+1}·L^{1/(n+1−i)} times the previous line's gain raised to the
+            // power (n−i)/(n+1−i) (module doc)
+            let own = lambdas[i] * lipschitz.powf(1.0 / (order + 1 - i) as f64);
+            line_gain[i] = if i == 0 {
+                own
+            } else {
+                let p = (order - i) as f64 / (order + 1 - i) as f64;
+                own * line_gain[i - 1].powf(p)
+            };
         }
         let step_s = sample_period_s / substeps as f64;
         let mut taylor = [0.0; MAX_ORDER + 1];
@@ -75,7 +92,7 @@ impl LevantDifferentiator {
         Self {
             order,
             z: [0.0; MAX_ORDER + 1],
-            scaled_gain,
+            line_gain,
             taylor,
             step_s,
             substeps,
@@ -137,15 +154,22 @@ impl LevantDifferentiator {
     #[inline(always)]
     fn step_order<const N: usize>(&mut self, y: f64) {
         let tau = self.step_s;
-        let mut v = [0.0; MAX_ORDER + 1];
-        let mut target = y;
-        for i in 0..N {
-            let err = self.z[i] - target;
-            v[i] = -self.scaled_gain[i] * signed_power(err, N - i, N + 1 - i) + self.z[i + 1];
-            target = v[i];
+        let e = self.z[0] - y;
+        // a NaN error (NaN measurement) corrects nothing, as sign(NaN) = 0 would
+        let a = if e.is_nan() { 0.0 } else { e.abs() };
+        let sign = if a > 0.0 { 1.0f64.copysign(e) } else { 0.0 };
+        let r = nth_root::<N>(a);
+        // powers[k] = r^k·sign(e), k = 0 … n
+        let mut powers = [0.0; MAX_ORDER + 1];
+        powers[0] = sign;
+        for k in 1..=N {
+            powers[k] = powers[k - 1] * r;
         }
-        let err = self.z[N] - target;
-        v[N] = -self.scaled_gain[N] * signed_power(err, 0, 1);
+        let mut v = [0.0; MAX_ORDER + 1];
+        for i in 0..N {
+            v[i] = -self.line_gain[i] * powers[N - i] + self.z[i + 1];
+        }
+        v[N] = -self.line_gain[N] * powers[0];
         let old = self.z;
         let homogeneous = self.discretisation == Discretisation::Homogeneous;
         for i in 0..=N {
@@ -157,5 +181,92 @@ impl LevantDifferentiator {
             }
             self.z[i] = next;
         }
+    }
+}
+
+/// a^{1/(N+1)} for a ≥ 0: square roots and the cube root where the exponent allows.
+#[inline(always)]
+fn nth_root<const N: usize>(a: f64) -> f64 {
+    match N + 1 {
+        2 => a.sqrt(),
+        3 => a.cbrt(),
+        4 => a.sqrt().sqrt(),
+        6 => a.cbrt().sqrt(),
+        k => a.powf(1.0 / k as f64),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One Euler step of the printed recursive form, line by line with `powf`.
+    fn recursive_step(z: &mut [f64], lambdas: &[f64], l: f64, tau: f64, y: f64) {
+        let n = z.len() - 1;
+        let sgn = |x: f64| if x == 0.0 { 0.0 } else { x.signum() };
+        let mut v = vec![0.0; n + 1];
+        let mut target = y;
+        for i in 0..n {
+            let err = z[i] - target;
+            let p = (n - i) as f64 / (n + 1 - i) as f64;
+            let g = lambdas[i] * l.powf(1.0 / (n + 1 - i) as f64);
+            v[i] = -g * err.abs().powf(p) * sgn(err) + z[i + 1];
+            target = v[i];
+        }
+        v[n] = -lambdas[n] * l * sgn(z[n] - target);
+        for i in 0..=n {
+            z[i] += tau * v[i];
+        }
+    }
+
+    #[test]
+    fn the_evaluation_from_the_first_error_is_the_recursive_form() {
+        let lambdas = [8.0, 5.0, 2.0, 1.0, 1.5, 1.1];
+        for order in 1..=MAX_ORDER {
+            let l = 3.7;
+            let mut hod = LevantDifferentiator::new(
+                order,
+                &lambdas[..=order],
+                l,
+                1e-3,
+                1,
+                Discretisation::Euler,
+            );
+            // one step from many states: the two evaluations agree to rounding (trajectories
+            // of a sliding-mode differentiator would part where rounding flips a sign)
+            for k in 0..2000 {
+                let x = k as f64 * 0.37;
+                let start: Vec<f64> = (0..=order)
+                    .map(|i| (x * (i + 1) as f64).sin() * 10f64.powi(-(k % 7) - i as i32))
+                    .collect();
+                let y = start[0] + 1e-3 * (x * 1.3).cos() * 10f64.powi(-(k % 5));
+                hod.set_state(&start);
+                hod.update(y);
+                let mut reference = start.clone();
+                recursive_step(&mut reference, &lambdas[..=order], l, 1e-3, y);
+                for (i, (a, b)) in hod.estimates().iter().zip(&reference).enumerate() {
+                    let scale = b.abs().max(start[i].abs()).max(1e-12);
+                    assert!(
+                        (a - b).abs() <= 1e-10 * scale,
+                        "order {order} state {k} z_{i}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_nan_measurement_corrects_nothing() {
+        let mut hod = LevantDifferentiator::new(
+            3,
+            &[8.0, 5.0, 2.0, 1.0],
+            5.0,
+            1e-3,
+            1,
+            Discretisation::Euler,
+        );
+        hod.set_state(&[0.1, 0.0, 0.0, 0.0]);
+        hod.update(f64::NAN);
+        assert_eq!(hod.estimates(), &[0.1, 0.0, 0.0, 0.0]);
     }
 }

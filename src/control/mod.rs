@@ -8,7 +8,6 @@ pub mod model;
 pub mod pi;
 pub mod rbf;
 pub mod roc;
-pub mod signed_power;
 
 use crate::reference::ReferenceSample;
 use serde::Serialize;

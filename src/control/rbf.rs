@@ -17,6 +17,7 @@
 //! centres c_k = c_0 + k·Δ, g_{k+1} = g_k·exp(2(x − c_0)Δ/b²)·exp(−(2k+1)Δ²/b²), and the grid
 //! node is the product of its axes' factors.
 
+use crate::math::exp;
 use serde::Serialize;
 
 /// Largest input dimension.
@@ -80,23 +81,55 @@ struct AxisGrid {
 }
 
 impl AxisGrid {
-    /// exp(−(x − c_k)²/b²) for k < `out.len()` at the normalised input `raw` (non-finite
-    /// inputs count as 0).
+    /// exp(−(x − c_k)²/b²) for k < `M` at the normalised input `raw` (non-finite inputs count
+    /// as 0).
     #[inline(always)]
-    fn factors(&self, raw: f64, out: &mut [f64]) {
+    fn factors<const M: usize>(&self, raw: f64) -> [f64; M] {
         let x = if raw.is_finite() {
-            raw.clamp(self.lo, self.hi)
+            raw.max(self.lo).min(self.hi)
         } else {
             0.0
         };
         let off = x - self.centre_min;
-        let mut gk = (-off * off * self.inv_b2).exp();
-        let r = (2.0 * off * self.spacing * self.inv_b2).exp();
+        let mut gk = exp(-off * off * self.inv_b2);
+        let r = exp(2.0 * off * self.spacing * self.inv_b2);
+        let mut out = [0.0; M];
         for (g, ratio) in out.iter_mut().zip(&self.ratio_const) {
             *g = gk;
             gk *= r * ratio;
         }
+        out
     }
+}
+
+/// Σ_k a_k·b_k in two interleaved partial sums (a shorter chain of dependent additions).
+#[inline(always)]
+fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    let (mut even, mut odd) = (0.0, 0.0);
+    for k in (0..M).step_by(2) {
+        even += a[k] * b[k];
+        if k + 1 < M {
+            odd += a[k + 1] * b[k + 1];
+        }
+    }
+    even + odd
+}
+
+/// Σ_r p_r·(Σ_k Ŵ_rk·q_k) for the weights stored row by row.
+#[inline(always)]
+fn output_of<const M: usize>(weights: &[f64], rows: &[f64], q: &[f64; M]) -> f64 {
+    let (mut even, mut odd) = (0.0, 0.0);
+    for (r, (w_row, &p)) in weights.chunks_exact(M).zip(rows).enumerate() {
+        let Some(w) = w_row.first_chunk::<M>() else {
+            continue;
+        };
+        if r % 2 == 0 {
+            even += p * dot(w, q);
+        } else {
+            odd += p * dot(w, q);
+        }
+    }
+    even + odd
 }
 
 impl RbfNetwork {
@@ -143,33 +176,42 @@ impl RbfNetwork {
         self.weights = [0.0; MAX_NODES];
     }
 
-    /// The row factors p and last-axis factors q (type doc) for the normalised input `lambda`,
-    /// for m = `M` centres per axis.
+    /// D̂ for the normalised input `lambda` with m = `M` centres per axis: the row factors p
+    /// and last-axis factors q (type doc) are kept for `adapt`, and the output is formed from
+    /// the copies still in registers (reading back what was just stored would stall).
     #[inline(always)]
-    fn factorise<const M: usize>(&mut self, lambda: &[f64]) {
-        let grid = &self.grid;
+    fn factorise_and_output<const M: usize>(&mut self, lambda: &[f64]) -> f64 {
+        let grid = self.grid;
+        let nodes = self.nodes;
         match (self.cfg.inputs, lambda) {
             (1, &[x, ..]) => {
+                let q = grid.factors::<M>(x);
                 self.row_factors[0] = 1.0;
-                grid.factors(x, &mut self.last_factors[..M]);
+                self.last_factors[..M].copy_from_slice(&q);
+                output_of::<M>(&self.weights[..nodes], &[1.0], &q)
             }
             (2, &[x0, x1, ..]) => {
-                grid.factors(x0, &mut self.row_factors[..M]);
-                grid.factors(x1, &mut self.last_factors[..M]);
+                let p = grid.factors::<M>(x0);
+                let q = grid.factors::<M>(x1);
+                self.row_factors[..M].copy_from_slice(&p);
+                self.last_factors[..M].copy_from_slice(&q);
+                output_of::<M>(&self.weights[..nodes], &p, &q)
             }
             (_, &[x0, x1, x2, ..]) => {
-                let mut first = [0.0; M];
-                let mut second = [0.0; M];
-                grid.factors(x0, &mut first);
-                grid.factors(x1, &mut second);
-                for (row, &gi) in self.row_factors[..M * M].chunks_exact_mut(M).zip(&first) {
+                let first = grid.factors::<M>(x0);
+                let second = grid.factors::<M>(x1);
+                let mut rows = [0.0; MAX_ROWS];
+                for (row, &gi) in rows[..M * M].chunks_exact_mut(M).zip(&first) {
                     for (p, &gj) in row.iter_mut().zip(&second) {
                         *p = gi * gj;
                     }
                 }
-                grid.factors(x2, &mut self.last_factors[..M]);
+                let q = grid.factors::<M>(x2);
+                self.row_factors[..M * M].copy_from_slice(&rows[..M * M]);
+                self.last_factors[..M].copy_from_slice(&q);
+                output_of::<M>(&self.weights[..nodes], &rows[..M * M], &q)
             }
-            _ => {}
+            _ => 0.0,
         }
     }
 
@@ -204,8 +246,7 @@ impl RbfNetwork {
 
     /// [`Self::evaluate`] for m = `M` centres per axis (loops of known length).
     fn evaluate_rows<const M: usize>(&mut self, lambda: &[f64]) -> f64 {
-        self.factorise::<M>(lambda);
-        self.output_rows::<M>()
+        self.factorise_and_output::<M>(lambda)
     }
 
     /// D̂ = Ŵᵀ·h = Σ_r p_r·(Σ_k Ŵ_rk·q_k) at the last input.
@@ -226,15 +267,11 @@ impl RbfNetwork {
         let Some(q) = self.last_factors.first_chunk::<M>() else {
             return 0.0;
         };
-        let mut out = 0.0;
-        for (w_row, &p) in self.weights[..self.nodes]
-            .chunks_exact(M)
-            .zip(&self.row_factors[..self.rows])
-        {
-            let row: f64 = w_row.iter().zip(q).map(|(w, q)| w * q).sum();
-            out += p * row;
-        }
-        out
+        output_of::<M>(
+            &self.weights[..self.nodes],
+            &self.row_factors[..self.rows],
+            q,
+        )
     }
 
     /// One Euler step of eq 29 with leakage and projection, over `dt_s`, driven by `e3`, at the
@@ -253,8 +290,13 @@ impl RbfNetwork {
     /// [`Self::adapt`] for m = `M` centres per axis.
     #[inline]
     fn adapt_rows<const M: usize>(&mut self, e3: f64, dt_s: f64) {
+        if !e3.is_finite() {
+            return;
+        }
+        // Ŵ ← Ŵ + γ·dt·(e_3·h − σ·Ŵ) = (1 − γ·dt·σ)·Ŵ + γ·dt·e_3·p_r·q_k
         let g = self.cfg.adaptation_gain * dt_s;
-        let sigma = self.cfg.leakage_per_s;
+        let decay = 1.0 - g * self.cfg.leakage_per_s;
+        let drive = g * e3;
         let lim = self.cfg.weight_limit;
         let Some(&q) = self.last_factors.first_chunk::<M>() else {
             return;
@@ -263,9 +305,13 @@ impl RbfNetwork {
             .chunks_exact_mut(M)
             .zip(&self.row_factors[..self.rows])
         {
+            let dp = drive * p;
             for (w, &qk) in w_row.iter_mut().zip(&q) {
-                let h = p * qk;
-                *w = (*w + g * (e3 * h - sigma * *w)).clamp(-lim, lim);
+                let v = decay * *w + dp * qk;
+                // (comparisons rather than max/min, which would also sort out NaN: e_3 is
+                // finite here, so the weights are)
+                let v = if v > lim { lim } else { v };
+                *w = if v < -lim { -lim } else { v };
             }
         }
     }

@@ -49,6 +49,20 @@ pub enum RbfSignal {
     ReferenceVelocity,
 }
 
+impl RbfSignal {
+    /// Position in the signal vector [ẑ_1, ẑ_2, ẑ_3, e_1, e_2, ẏ_d] the controller forms.
+    pub fn index(self) -> usize {
+        match self {
+            Self::Position => 0,
+            Self::Velocity => 1,
+            Self::Acceleration => 2,
+            Self::PositionError => 3,
+            Self::VelocityError => 4,
+            Self::ReferenceVelocity => 5,
+        }
+    }
+}
+
 /// Differentiator settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HodConfig {
@@ -106,8 +120,14 @@ pub struct RocController {
     model: PreparedModel,
     /// 1/scale of each compensator input.
     nnc_inverse_scales: [f64; MAX_INPUTS],
+    /// Which signal feeds each compensator input ([`RbfSignal::index`]).
+    nnc_signal_index: [usize; MAX_INPUTS],
+    /// Number of compensator inputs.
+    nnc_input_count: usize,
     /// h^k/k! for the prediction over the horizon h, k = 0 … n.
     horizon_taylor: [f64; MAX_ORDER + 1],
+    /// 1/φ of the robust term [s²/m].
+    inv_robust_boundary: f64,
 }
 
 impl RocController {
@@ -132,12 +152,21 @@ impl RocController {
             *t = coef;
         }
         let mut nnc_inverse_scales = [0.0; MAX_INPUTS];
-        for (inv, (_, scale)) in nnc_inverse_scales.iter_mut().zip(&cfg.nnc_inputs) {
+        let mut nnc_signal_index = [0; MAX_INPUTS];
+        for ((inv, index), (signal, scale)) in nnc_inverse_scales
+            .iter_mut()
+            .zip(&mut nnc_signal_index)
+            .zip(&cfg.nnc_inputs)
+        {
             *inv = 1.0 / scale;
+            *index = signal.index();
         }
         Self {
             model: cfg.model.prepare(),
+            inv_robust_boundary: 1.0 / cfg.robust_boundary_m_s2,
             nnc_inverse_scales,
+            nnc_signal_index,
+            nnc_input_count: cfg.nnc_inputs.len().min(MAX_INPUTS),
             cfg,
             hod,
             nnc,
@@ -154,6 +183,9 @@ impl RocController {
     /// (those above the order hold zero), so the loops have a fixed length.
     fn predicted_state(&self) -> [f64; 3] {
         let z = self.hod.state();
+        if self.cfg.prediction_horizon_s == 0.0 {
+            return [z[0], z[1], z[2]];
+        }
         let mut out = [0.0; 3];
         for (i, o) in out.iter_mut().enumerate() {
             let mut acc = 0.0;
@@ -210,45 +242,41 @@ impl Controller for RocController {
         let dalpha2 = -de1 - c.k2_per_s * de2 + ddalpha1;
         let e3 = z[2] - alpha2;
 
+        // The model's terms depend on the state alone, so both directions' f_1 (through the
+        // inferred pressures) are formed, and inverted, while the compensator evaluates.
+        let st = self.model.state_terms(z[0], z[1], z[2]);
+        let up = self.model.pressures_for_force_pa(st.force_n, true);
+        let down = self.model.pressures_for_force_pa(st.force_n, false);
+        let (h_up, h_down) = (st.h(up), st.h(down));
+        let inv_f1_up = 1.0 / self.model.valve_term(&st, up, true);
+        let inv_f1_down = 1.0 / self.model.valve_term(&st, down, false);
+
         let d_hat = if c.nnc_enabled {
+            // λ_d = signal_d/scale_d, the signals in the order of [`RbfSignal::index`]
+            let signals = [z[0], z[1], z[2], e1, e2, r.velocity_m_s];
             let mut lambda = [0.0; MAX_INPUTS];
-            for ((l, (sig, _)), inv_scale) in lambda
+            for ((l, &k), inv_scale) in lambda
                 .iter_mut()
-                .zip(&c.nnc_inputs)
+                .zip(&self.nnc_signal_index)
                 .zip(&self.nnc_inverse_scales)
             {
-                let v = match sig {
-                    RbfSignal::Position => z[0],
-                    RbfSignal::Velocity => z[1],
-                    RbfSignal::Acceleration => z[2],
-                    RbfSignal::PositionError => e1,
-                    RbfSignal::VelocityError => e2,
-                    RbfSignal::ReferenceVelocity => r.velocity_m_s,
-                };
-                *l = v * inv_scale;
+                *l = signals[k] * inv_scale;
             }
-            self.nnc.evaluate(&lambda[..c.nnc_inputs.len()])
+            self.nnc.evaluate(&lambda[..self.nnc_input_count])
         } else {
             0.0
         };
 
-        let phi = c.robust_boundary_m_s2;
-        let robust = c.robust_gain_m_s3 * (e3 / phi).clamp(-1.0, 1.0);
+        let robust = c.robust_gain_m_s3 * (e3 * self.inv_robust_boundary).clamp(-1.0, 1.0);
         let partial = dalpha2 - e2 - c.k3_per_s * e3 - d_hat - robust;
         // f_1 depends on the direction of the command through R1, R2; f_1 > 0 for both, so
         // the direction is that of the numerator. f_2, f_3 do not depend on it.
-        let st = self.model.state_terms(z[0], z[1], z[2]);
         let free = partial - st.f2 * z[1] - st.f3 * z[2];
-        let up = self.model.pressures_for_force_pa(st.force_n, true);
-        let h_up = st.h(up);
-        let positive = free - h_up >= 0.0;
-        let (pressures, h) = if positive {
-            (up, h_up)
+        let unsat = if free - h_up >= 0.0 {
+            (free - h_up) * inv_f1_up
         } else {
-            let down = self.model.pressures_for_force_pa(st.force_n, false);
-            (down, st.h(down))
+            (free - h_down) * inv_f1_down
         };
-        let unsat = (free - h) / self.model.valve_term(&st, pressures, positive);
         let u = if unsat.is_finite() {
             unsat.clamp(-c.command_limit_v, c.command_limit_v)
         } else {

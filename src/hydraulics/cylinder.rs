@@ -137,7 +137,7 @@ impl CylinderPlant {
         // the friction (an exponential and a division) is the longest path from one velocity
         // to the next, so it comes last, as one multiply-subtract: h·F_c/m·tanh(ẏ/v_s), with
         // tanh as in `fast_tanh` and −2/v_s folded into one factor (the same numbers)
-        let e = (v.abs() * rod.tanh_exponent_s_m).exp();
+        let e = crate::math::exp(v.abs() * rod.tanh_exponent_s_m);
         let tanh = ((1.0 - e) / (1.0 + e)).copysign(v);
         s.velocity_m_s = (v + rod.dt_over_mass_s_kg * other_n) - rod.friction_dv_m_s * tanh;
         s.position_m += dt_s * s.velocity_m_s;

@@ -30,7 +30,7 @@ pub struct FrictionLoad {
 /// about twice as fast as the library tanh).
 #[inline]
 pub fn fast_tanh(x: f64) -> f64 {
-    let e = (-2.0 * x.abs()).exp();
+    let e = crate::math::exp(-2.0 * x.abs());
     ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 

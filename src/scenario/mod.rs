@@ -619,6 +619,19 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
         return Err(c.fail("controller.roc.nnc.centre_max", "must exceed centre_min"));
     }
     c.positive("controller.roc.nnc.width", n.width)?;
+    // Narrower nodes than a quarter of the centre spacing leave gaps between them (e^−4 of a
+    // node's peak half-way), and the network's Gaussian recurrence would underflow.
+    let spacing = (n.centre_max - n.centre_min) / (n.centres_per_axis - 1) as f64;
+    if n.width < 0.25 * spacing {
+        return Err(c.fail(
+            "controller.roc.nnc.width",
+            format!(
+                "must be at least a quarter of the centre spacing ({:.4}) (got {})",
+                0.25 * spacing,
+                n.width
+            ),
+        ));
+    }
     c.non_negative("controller.roc.nnc.adaptation_gain", n.adaptation_gain)?;
     c.non_negative("controller.roc.nnc.leakage_per_s", n.leakage_per_s)?;
     c.positive("controller.roc.nnc.weight_limit", n.weight_limit)?;
