@@ -23,6 +23,18 @@ fn face(supports: usize, edits: &[(&str, &str)]) -> FaceScenario {
     FaceScenario::from_toml(&t, Path::new("test-face.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The edit that turns the shipped face's alignment off, and one that leaves it on.
+const ALIGNMENT: [(&str, &str); 2] = [
+    (
+        "enabled = true                # bases",
+        "enabled = false               # bases",
+    ),
+    (
+        "enabled = true                # bases",
+        "enabled = true # bases",
+    ),
+];
+
 fn base_x(sim: &FaceSim, i: usize) -> f64 {
     sim.sample(i).base_x_m
 }
@@ -56,8 +68,9 @@ fn resting_supports_do_not_drift() {
     }
 }
 
-#[test]
-fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_step() {
+/// Support 2 of 5 pulled alone (alignment on or off): its set neighbours' bases before its
+/// pull, then everything (bases, pans, its ram) when it is set again.
+fn single_pull(aligned: bool) -> (f64, FaceSim, Vec<(f64, f64)>, f64) {
     let cfg = face(
         5,
         &[
@@ -66,13 +79,14 @@ fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_ste
                 "cycles = 1",
                 "cycles = 1\nfirst_support = 2\nlast_support = 2",
             ),
+            ALIGNMENT[usize::from(aligned)],
         ],
     );
     let step = cfg.advance.step_m;
     let mut sim = FaceSim::new(cfg).expect("face builds");
     use facetwin::face::cycle::Phase;
-    // run until support 2 starts lowering
-    while sim.cycles[2].phase != Phase::Lowering {
+    // run until support 2 has been lowered and starts its pull
+    while sim.cycles[2].phase != Phase::Pulling {
         sim.step();
         assert!(sim.time_s() < 60.0, "support 2 never started");
     }
@@ -86,6 +100,23 @@ fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_ste
         let d = (base_x(&sim, i) - before[i].0).abs();
         assert!(d < 5e-4, "set neighbour {i} moved {:.3} mm", d * 1e3);
     }
+    (step, sim, before, ram0)
+}
+
+#[test]
+fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_step() {
+    // With the face's alignment (the shipped setting) the base advances by the step.
+    let (step, sim, before, _) = single_pull(true);
+    let travel = base_x(&sim, 2) - before[2].0;
+    assert!(
+        (travel - step).abs() < 1e-3,
+        "aligned: base travelled {:.2} mm for a {:.0} mm step",
+        travel * 1e3,
+        step * 1e3
+    );
+    // Bare, the ram retracts by the step onto its end stop, and what the base falls short is
+    // exactly what the conveyor gave way.
+    let (step, sim, before, ram0) = single_pull(false);
     let stroke = ram0 - sim.sample(2).ram_stroke_m;
     assert!(
         (stroke - step).abs() < 1e-3,
@@ -108,13 +139,16 @@ fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_ste
     );
 }
 
-#[test]
-fn a_full_cycle_keeps_the_conveyor_connected_and_a_uniform_face_straight() {
+/// One full cycle of a 6-support face with uniform friction and no sensor noise, face
+/// alignment on or off.
+fn uniform_cycle(aligned: bool) -> (FaceSim, facetwin::face::CycleMetrics) {
     let cfg = face(
         6,
         &[
             ("friction_spread = 0.05", "friction_spread = 0.0"),
             ("noise = \"uniform\"", "noise = \"none\""),
+            ALIGNMENT[usize::from(aligned)],
+            ("survey_noise_m = 0.2e-3", "survey_noise_m = 0.0"),
         ],
     );
     let mut sim = FaceSim::new(cfg).expect("face builds");
@@ -123,11 +157,17 @@ fn a_full_cycle_keeps_the_conveyor_connected_and_a_uniform_face_straight() {
     }
     let m = sim.metrics();
     assert!(m.stable, "cycle did not finish: {:?}", m.events);
-    let c = &m.cycles[0];
+    let c = m.cycles[0].clone();
     assert_eq!(c.pulls.len(), 6);
+    (sim, c)
+}
+
+#[test]
+fn a_full_cycle_keeps_the_conveyor_connected_and_a_uniform_aligned_face_straight() {
+    let (sim, c) = uniform_cycle(true);
     for p in &c.pulls {
         assert!(
-            (p.base_travel_mm - 600.0).abs() < 25.0,
+            (p.base_travel_mm - 600.0).abs() < 3.0,
             "support {} travelled {} mm",
             p.support,
             p.base_travel_mm
@@ -149,16 +189,48 @@ fn a_full_cycle_keeps_the_conveyor_connected_and_a_uniform_face_straight() {
         );
     }
     eprintln!(
-        "uniform face: supports {:?} conveyor {:?}",
+        "aligned uniform face: supports {:?} conveyor {:?}",
         c.supports, c.conveyor
     );
-    // The target is 0.5 mm; the twin ends ≈ 4.4 mm off straight because the conveyor
-    // yields differently along the face during the pulls (README, "The face twin").
     assert!(
-        c.supports.lsq_max_mm < 6.0,
-        "support line {:.2} mm off straight",
+        c.supports.lsq_max_mm < 0.5,
+        "support line {:.3} mm off straight",
         c.supports.lsq_max_mm
     );
+    assert!(
+        c.conveyor.lsq_max_mm < 0.5,
+        "conveyor line {:.3} mm off straight",
+        c.conveyor.lsq_max_mm
+    );
+    // every base ended on its line, one step on (the face was built straight at x = 0)
+    for (i, off) in c.support_offsets_mm.iter().enumerate() {
+        assert!(off.abs() < 0.5, "support {i} {off:.3} mm off the line");
+    }
+}
+
+#[test]
+fn without_alignment_the_conveyor_gives_way_under_each_pull_and_the_face_bends() {
+    // The bare twin: each pull drags the pulled pan back (the conveyor is held only by the
+    // neighbours' rams through the chain), so a base falls short of its step by what its pan
+    // gave way, differently along the face. That is the physics the alignment corrects.
+    let (_, bare) = uniform_cycle(false);
+    let (_, aligned) = uniform_cycle(true);
+    eprintln!(
+        "bare: supports {:?} conveyor {:?}; travel {:?}",
+        bare.supports,
+        bare.conveyor,
+        bare.pulls
+            .iter()
+            .map(|p| p.base_travel_mm)
+            .collect::<Vec<_>>()
+    );
+    assert!(bare.pulls.iter().all(|p| p.corrections == 0));
+    let mean_travel =
+        bare.pulls.iter().map(|p| p.base_travel_mm).sum::<f64>() / bare.pulls.len() as f64;
+    assert!(mean_travel < 595.0, "bare mean travel {mean_travel:.1} mm");
+    assert!(aligned.pulls.iter().any(|p| p.corrections > 0));
+    assert!(bare.supports.lsq_max_mm > 4.0 * aligned.supports.lsq_max_mm);
+    assert!(bare.conveyor.lsq_max_mm > 4.0 * aligned.conveyor.lsq_max_mm);
 }
 
 #[test]

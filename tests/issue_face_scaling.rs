@@ -62,10 +62,10 @@ fn check_active_set(supports: usize, seconds: f64) -> (usize, usize) {
 
 #[test]
 fn only_the_simulated_supports_are_active_while_groups_come_and_go() {
-    // 22 s: the first group has pulled and set and its pans are being pushed (their set
-    // frames fixed again), the second group has started.
-    let short = check_active_set(30, 22.0);
-    let long = check_active_set(120, 22.0);
+    // 32 s: the first group has pulled (and made its alignment corrections) and set, and its
+    // pans are being pushed (their set frames fixed again), the second group has started.
+    let short = check_active_set(30, 32.0);
+    let long = check_active_set(120, 32.0);
     assert!(short.0 >= 5, "only {} supports simulated at once", short.0);
     assert!(
         short.1 > 0,

@@ -365,7 +365,7 @@
     <parent link="ram_rod"/>
     <child link="push_bar"/>
     <origin xyz="0 0 0" rpy="0 -1.5708 0"/>
-    <axis xyz="0 0 1"/>
+    <axis xyz="0 1 0"/>
     <limit lower="-0.1" upper="0.1" effort="0" velocity="0.1"/>
   </joint>
 </robot>

@@ -89,7 +89,10 @@ impl TwinBackend {
         let steps = (period / face.physics_dt_s - 1e-9).ceil().max(1.0);
         face.physics_dt_s = period / steps;
         face.hydraulic_substep_s = face.hydraulic_substep_s.min(face.physics_dt_s);
-        // The face's own sequence never starts: the loop drives.
+        // The face's own sequence never starts: the loop drives, and its rams stand extended by
+        // one step as the rig scenarios expect (no alignment reserve: nothing corrects them).
+        face.alignment.enabled = false;
+        face.advance.ram_reserve_m = 0.0;
         face.settle_s = f64::INFINITY;
         face.max_duration_s = f64::INFINITY;
         let mut sim = FaceSim::new(face)?;

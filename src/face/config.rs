@@ -49,6 +49,59 @@ struct FaceFile {
     advance: AdvanceSection,
     #[serde(default)]
     disturbance: DisturbanceSection,
+    #[serde(default)]
+    alignment: AlignmentSection,
+}
+
+/// `[alignment]`: face alignment closed on a survey of the absolute base and pan positions
+/// (see [`AlignmentConfig`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AlignmentSection {
+    #[serde(default)]
+    enabled: bool,
+    #[serde(default = "default_alignment_tolerance")]
+    tolerance_m: f64,
+    #[serde(default = "default_alignment_corrections")]
+    max_corrections: usize,
+    #[serde(default = "default_alignment_gain")]
+    correction_gain: f64,
+    #[serde(default = "default_alignment_short")]
+    approach_short_m: f64,
+    #[serde(default = "default_alignment_duration")]
+    correction_min_duration_s: f64,
+    #[serde(default)]
+    survey_noise_m: f64,
+}
+
+impl Default for AlignmentSection {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            tolerance_m: default_alignment_tolerance(),
+            max_corrections: default_alignment_corrections(),
+            correction_gain: default_alignment_gain(),
+            approach_short_m: default_alignment_short(),
+            correction_min_duration_s: default_alignment_duration(),
+            survey_noise_m: 0.0,
+        }
+    }
+}
+
+fn default_alignment_tolerance() -> f64 {
+    0.2e-3
+}
+fn default_alignment_corrections() -> usize {
+    6
+}
+fn default_alignment_gain() -> f64 {
+    0.8
+}
+fn default_alignment_short() -> f64 {
+    0.01
+}
+fn default_alignment_duration() -> f64 {
+    1.0
 }
 
 /// `[disturbance]`: a force on each ram's piston, F_d,i = A_i·sin(2π·f·t + φ_i) (the face
@@ -217,6 +270,8 @@ impl Default for LegsSection {
 struct AdvanceSection {
     #[serde(default = "default_step")]
     step_m: f64,
+    #[serde(default)]
+    ram_reserve_m: Option<f64>,
     #[serde(default = "default_pull_duration")]
     pull_duration_s: f64,
     #[serde(default = "default_push_duration")]
@@ -256,6 +311,8 @@ fn default_group() -> usize {
 fn default_shearer_speed() -> f64 {
     0.5
 }
+/// The ram's reserve with face alignment on (without it a pull ends on the end stop).
+const ALIGNED_RAM_RESERVE_M: f64 = 0.03;
 fn default_trail() -> usize {
     2
 }
@@ -270,6 +327,7 @@ impl Default for AdvanceSection {
     fn default() -> Self {
         Self {
             step_m: default_step(),
+            ram_reserve_m: None,
             pull_duration_s: default_pull_duration(),
             push_duration_s: default_push_duration(),
             profile: default_profile(),
@@ -314,6 +372,11 @@ pub struct LegConfig {
 pub struct AdvanceConfig {
     /// Advancing step [m].
     pub step_m: f64,
+    /// Stroke the ram keeps in hand at the end of a pull [m]: it starts at (and is pushed back
+    /// to) step + reserve and a pull ends at the reserve, clear of the end stop, so that the
+    /// alignment's correction moves have room. Defaults to 0.03 m with face alignment on and
+    /// to 0 without (the pull ends on the end stop, which makes its length exact).
+    pub ram_reserve_m: f64,
     /// Duration of a pull (ram retraction by one step) [s].
     pub pull_duration_s: f64,
     /// Duration of one pan's push [s].
@@ -345,6 +408,40 @@ pub struct RamDisturbance {
     pub amplitude_spread: f64,
     /// Frequency f [Hz].
     pub frequency_hz: f64,
+}
+
+/// Face alignment: each support's advance closed on a survey of where its base and pan
+/// stand, against the straight line the face was built on, moved on by one step per cycle.
+///
+/// * A pull aims `approach_short_m` short of the line (from the surveyed base).
+/// * After a pull, while the surveyed base is more than `tolerance_m` short of its line, the
+///   ram makes a correction move of `correction_gain` × the shortfall (legs still lowered), up
+///   to `max_corrections` times, one support at a time among neighbours (a pulled base drags
+///   its neighbour). This takes out what the conveyor gave way while it was pulled against.
+/// * A push moves the pan by the surveyed distance to its line instead of by one step, and is
+///   corrected the same way (both directions: the base is set).
+///
+/// The survey reads the true positions with uniform noise of ±`survey_noise_m`, seeded.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct AlignmentConfig {
+    /// Whether the advance is closed on the survey.
+    pub enabled: bool,
+    /// Largest shortfall of a pulled base left uncorrected [m].
+    pub tolerance_m: f64,
+    /// Correction moves after one pull or push, at most.
+    pub max_corrections: usize,
+    /// Fraction of the surveyed shortfall each correction moves (below 1: a conveyor that
+    /// springs back as its base is pulled on can make the base overshoot, and a lowered base
+    /// cannot be pushed back).
+    pub correction_gain: f64,
+    /// How far short of its line the pull aims [m]: a lowered base cannot be pushed back, so
+    /// the pull stops short of the line by more than the ram overshoots, and the corrections
+    /// close in from behind.
+    pub approach_short_m: f64,
+    /// Shortest duration of a correction move [s] (longer ones take the pull's speed).
+    pub correction_min_duration_s: f64,
+    /// Half-width of the survey's uniform noise [m].
+    pub survey_noise_m: f64,
 }
 
 /// A validated face scenario.
@@ -390,6 +487,8 @@ pub struct FaceScenario {
     pub advance: AdvanceConfig,
     /// Disturbance force on the rams.
     pub disturbance: RamDisturbance,
+    /// Face alignment.
+    pub alignment: AlignmentConfig,
     /// The rams: plant, sensor, controller and timing, as a standalone scenario with one
     /// cylinder per support (its reference is unused: the sequence makes the references).
     pub rams: Scenario,
@@ -537,6 +636,11 @@ impl FaceScenario {
         }
         let advance = AdvanceConfig {
             step_m: c.within("advance.step_m", a.step_m, 0.0, 0.69)?,
+            ram_reserve_m: match a.ram_reserve_m {
+                Some(r) => c.non_negative("advance.ram_reserve_m", r)?,
+                None if raw.alignment.enabled => ALIGNED_RAM_RESERVE_M,
+                None => 0.0,
+            },
             pull_duration_s: c.positive("advance.pull_duration_s", a.pull_duration_s)?,
             push_duration_s: c.positive("advance.push_duration_s", a.push_duration_s)?,
             s_curve,
@@ -552,6 +656,15 @@ impl FaceScenario {
         let ram_plant = plant_params(&c, &raw.ram, "ram")?;
         if ram_plant.stroke_max_m < advance.step_m {
             return Err(c.fail("ram.stroke_max_m", "must be at least advance.step_m"));
+        }
+        if ram_plant.stroke_max_m < advance.step_m + advance.ram_reserve_m {
+            return Err(c.fail(
+                "advance.ram_reserve_m",
+                format!(
+                    "step + reserve must fit the ram's {} m stroke (got {} + {})",
+                    ram_plant.stroke_max_m, advance.step_m, advance.ram_reserve_m
+                ),
+            ));
         }
         let mut ram_section = raw.ram.clone();
         if ram_section.preset.is_none() {
@@ -570,7 +683,7 @@ impl FaceScenario {
             sensor: raw.sensor.clone(),
             reference: ReferenceSection {
                 profile: "quintic".into(),
-                initial_m: advance.step_m,
+                initial_m: advance.step_m + advance.ram_reserve_m,
                 stroke_m: -advance.step_m,
                 start_s: 0.0,
                 duration_s: advance.pull_duration_s,
@@ -597,6 +710,42 @@ impl FaceScenario {
             },
             frequency_hz: c.non_negative("disturbance.frequency_hz", d.frequency_hz)?,
         };
+        let a = &raw.alignment;
+        let alignment = AlignmentConfig {
+            enabled: a.enabled,
+            tolerance_m: c.within("alignment.tolerance_m", a.tolerance_m, 1e-6, 0.05)?,
+            max_corrections: if a.max_corrections > 10 {
+                return Err(c.fail(
+                    "alignment.max_corrections",
+                    format!("must be 0 to 10 (got {})", a.max_corrections),
+                ));
+            } else {
+                a.max_corrections
+            },
+            correction_gain: c.within("alignment.correction_gain", a.correction_gain, 0.0, 1.0)?,
+            approach_short_m: c.within(
+                "alignment.approach_short_m",
+                a.approach_short_m,
+                0.0,
+                0.1,
+            )?,
+            correction_min_duration_s: c.within(
+                "alignment.correction_min_duration_s",
+                a.correction_min_duration_s,
+                0.05,
+                60.0,
+            )?,
+            survey_noise_m: {
+                let v = c.non_negative("alignment.survey_noise_m", a.survey_noise_m)?;
+                if v > 0.05 {
+                    return Err(c.fail(
+                        "alignment.survey_noise_m",
+                        format!("must be 0 to 0.05 m (got {v})"),
+                    ));
+                }
+                v
+            },
+        };
         Ok(Self {
             name: name_or_stem(raw.name.as_deref(), path, "face"),
             description: raw.description,
@@ -618,6 +767,7 @@ impl FaceScenario {
             legs,
             advance,
             disturbance,
+            alignment,
             rams,
             source: path.to_path_buf(),
         })

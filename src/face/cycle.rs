@@ -4,7 +4,9 @@
 //! the lowering distance) → **pull** the frame (the ram retracts by one step under PI or ROC
 //! position control along a quintic or S-curve reference; the pan is held by the conveyor) →
 //! **set** the legs (extend until both cap pressures reach the set pressure, then lock) →
-//! later, **push** the conveyor (the ram extends back to one step in increments).
+//! later, **push** the conveyor (the ram extends back to one step in increments). With face
+//! alignment on (`[alignment]`), a pull is followed by correction moves until the surveyed
+//! base is on its line, and a push moves the pan by its surveyed distance to its line.
 //!
 //! Sequencer: groups of k adjacent supports start when the shearer is `trail` supports past the
 //! group's far end and the previous group is set again, so a group's neighbours are always set.
@@ -69,6 +71,12 @@ pub struct SupportCycle {
     pub pushed_this_cycle: bool,
     /// Whether the support has been pulled in the current cycle.
     pub advanced_this_cycle: bool,
+    /// Alignment correction moves after the current cycle's pull.
+    pub corrections: usize,
+    /// Ram stroke the push starts from [m].
+    pub push_from_m: f64,
+    /// Ram extension of the push [m] (one step, or the surveyed distance to the line).
+    pub push_m: f64,
 }
 
 impl SupportCycle {
@@ -83,6 +91,9 @@ impl SupportCycle {
             pulled_stroke_m: 0.0,
             pushed_this_cycle: false,
             advanced_this_cycle: false,
+            corrections: 0,
+            push_from_m: 0.0,
+            push_m: 0.0,
         }
     }
 

@@ -15,4 +15,4 @@ pub mod world;
 
 pub use config::FaceScenario;
 pub use output::{run_face, CsvObserver, FaceObserver, FaceRunError};
-pub use run::{FaceMetrics, FaceSim};
+pub use run::{CycleMetrics, FaceMetrics, FaceSim};

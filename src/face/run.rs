@@ -55,6 +55,8 @@ pub struct MoveMetrics {
     pub rms_error_mm: f64,
     /// Base travel during the pull [mm].
     pub base_travel_mm: f64,
+    /// Alignment correction moves after the pull.
+    pub corrections: usize,
 }
 
 /// Metrics of one cycle (one pass of the shearer).
@@ -162,6 +164,10 @@ pub struct FaceSim {
     /// Rams driven from outside (a backend): the valve command [V] instead of the controller's.
     external_v: Vec<Option<f64>>,
     external_lowered: Vec<bool>,
+    /// (base x, pan x) of every support as the face was built: the alignment's line [m].
+    alignment_home: Vec<(f64, f64)>,
+    /// The alignment survey's noise.
+    survey_rng: StdRng,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -173,6 +179,7 @@ struct PullAccumulator {
     base_x0: f64,
     travel: f64,
     finished: bool,
+    corrections: usize,
 }
 
 /// Draw the floor friction under each base.
@@ -208,6 +215,16 @@ pub fn draw_disturbance(cfg: &FaceScenario) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// What the face alignment wants of a support at the end of its pull or push.
+enum Correction {
+    /// Nothing: on its line, out of corrections, or alignment off.
+    None,
+    /// A neighbour is making its correction move.
+    Wait,
+    /// A correction move of the surveyed shortfall [m].
+    Move(f64),
+}
+
 impl FaceSim {
     /// Build the face of `cfg`.
     pub fn new(cfg: FaceScenario) -> Result<Self, TwinError> {
@@ -233,6 +250,17 @@ impl FaceSim {
         for i in 0..n {
             face.set_frozen(i, true);
         }
+        let alignment_home = face
+            .supports
+            .iter()
+            .map(|s| {
+                let b = &face.world.bodies;
+                (
+                    f64::from(b[s.base].translation().x),
+                    f64::from(b[s.pan].translation().x),
+                )
+            })
+            .collect();
         let first_y = face.supports[cfg.advance.first_support].y_m;
         let sequencer = Sequencer::new(&cfg.advance, cfg.settle_s, first_y - 0.5 * PITCH_M);
         Ok(Self {
@@ -260,6 +288,8 @@ impl FaceSim {
             disturbance: draw_disturbance(&cfg),
             external_v: vec![None; n],
             external_lowered: vec![false; n],
+            alignment_home,
+            survey_rng: StdRng::seed_from_u64(cfg.seed ^ 0xA11C_0FACE),
             face,
             cfg,
         })
@@ -521,6 +551,77 @@ impl FaceSim {
         [s.legs[0].state(b), s.legs[1].state(b)]
     }
 
+    /// The survey of support `i`: (base x, pan x) [m] with the alignment's noise.
+    fn survey(&mut self, i: usize) -> (f64, f64) {
+        let s = self.sample(i);
+        let e = self.cfg.alignment.survey_noise_m;
+        if e > 0.0 {
+            let db = self.survey_rng.random_range(-e..=e);
+            let dp = self.survey_rng.random_range(-e..=e);
+            (s.base_x_m + db, s.pan_x_m + dp)
+        } else {
+            (s.base_x_m, s.pan_x_m)
+        }
+    }
+
+    /// Where support `i`'s base and pan belong at the end of the current cycle: the line the
+    /// face was built on, one step on per cycle [m].
+    fn alignment_target(&self, i: usize) -> (f64, f64) {
+        let on = (self.sequencer.cycles_done + 1) as f64 * self.cfg.advance.step_m;
+        let (base, pan) = self.alignment_home[i];
+        (base + on, pan + on)
+    }
+
+    /// At the end of a pull (`pan` false) or a push (`pan` true): whether the alignment wants a
+    /// correction move of support `i` (module doc of [`crate::face::config::AlignmentConfig`]).
+    fn alignment_correction(&mut self, i: usize, t_s: f64, pan: bool) -> Correction {
+        let a = self.cfg.alignment;
+        if !a.enabled || self.cycles[i].corrections >= a.max_corrections {
+            return Correction::None;
+        }
+        // A neighbour's correction drags this support along: one at a time.
+        let n = self.cfg.supports;
+        let busy = |j: usize| {
+            let c = &self.cycles[j];
+            c.corrections > 0
+                && matches!(c.phase, Phase::Pulling | Phase::Pushing)
+                && c.reference
+                    .as_ref()
+                    .is_some_and(|r| t_s < r.start_s + r.duration_s + MOVE_SETTLE_S)
+        };
+        if !pan && ((i > 0 && busy(i - 1)) || (i + 1 < n && busy(i + 1))) {
+            return Correction::Wait;
+        }
+        let (base_x, pan_x) = self.survey(i);
+        let (base_target, pan_target) = self.alignment_target(i);
+        let shortfall = if pan {
+            pan_target - pan_x
+        } else {
+            base_target - base_x
+        };
+        // A lowered base can only be pulled on: pushing the ram out moves the pan, not it.
+        let wanted = if pan {
+            shortfall.abs() > a.tolerance_m
+        } else {
+            shortfall > a.tolerance_m
+        };
+        if wanted {
+            Correction::Move(a.correction_gain * shortfall)
+        } else {
+            Correction::None
+        }
+    }
+
+    /// A correction move of the ram by `stroke_m` [m], at the pull's speed or in the shortest
+    /// correction time.
+    fn correct(&mut self, i: usize, stroke_m: f64, t_s: f64) {
+        let adv = &self.cfg.advance;
+        let dur = (adv.pull_duration_s * stroke_m.abs() / adv.step_m)
+            .max(self.cfg.alignment.correction_min_duration_s);
+        self.cycles[i].corrections += 1;
+        self.start_pull(i, stroke_m, dur, t_s);
+    }
+
     fn start_pull(&mut self, i: usize, stroke_m: f64, duration_s: f64, t_s: f64) {
         let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
         self.cycles[i].reference = Some(ram_move(&self.cfg.advance, q, stroke_m, duration_s, t_s));
@@ -561,7 +662,15 @@ impl FaceSim {
                                 .push(format!("{t_s:.3} s: support {i} lowering timed out"));
                         }
                         self.cycles[i].enter(Phase::Pulling, t_s);
-                        let step = self.cfg.advance.step_m;
+                        self.cycles[i].corrections = 0;
+                        let step = if self.cfg.alignment.enabled {
+                            // from the surveyed base to short of its line
+                            let (base_x, _) = self.survey(i);
+                            let to_line = self.alignment_target(i).0 - base_x;
+                            (to_line - self.cfg.alignment.approach_short_m).max(0.0)
+                        } else {
+                            self.cfg.advance.step_m
+                        };
                         let dur = self.cfg.advance.pull_duration_s;
                         self.start_pull(i, -step, dur, t_s);
                         let base_x = f64::from(
@@ -581,6 +690,15 @@ impl FaceSim {
                         .as_ref()
                         .map_or(t_s, |r| r.start_s + r.duration_s);
                     if t_s >= end + MOVE_SETTLE_S {
+                        match self.alignment_correction(i, t_s, false) {
+                            Correction::None => {}
+                            Correction::Wait => continue,
+                            Correction::Move(shortfall) => {
+                                // the base is short of its line: the ram retracts that much
+                                self.correct(i, -shortfall, t_s);
+                                continue;
+                            }
+                        }
                         self.cycles[i].reference = None;
                         let base_x = f64::from(
                             self.face.world.bodies[self.face.supports[i].base]
@@ -590,6 +708,7 @@ impl FaceSim {
                         let st = &mut self.pull_stats[i];
                         st.travel = base_x - st.base_x0;
                         st.finished = true;
+                        st.corrections = self.cycles[i].corrections;
                         let c = &mut self.cycles[i];
                         c.pulls += 1;
                         c.advanced_this_cycle = true;
@@ -603,7 +722,24 @@ impl FaceSim {
                     let front = seq.front.sample(t_s).position_m;
                     let home = front >= self.face.supports[i].y_m + self.snake_length_m();
                     let front_end = seq.front.start_s + seq.front.duration_s;
-                    if home && seq.front_idle(t_s) && t_s >= front_end + MOVE_SETTLE_S {
+                    let correction_end = self.cycles[i]
+                        .reference
+                        .as_ref()
+                        .map_or(front_end, |r| r.start_s + r.duration_s);
+                    if home
+                        && seq.front_idle(t_s)
+                        && t_s >= front_end.max(correction_end) + MOVE_SETTLE_S
+                    {
+                        match self.alignment_correction(i, t_s, true) {
+                            Correction::None => {}
+                            Correction::Wait => continue,
+                            Correction::Move(shortfall) => {
+                                // the pan is short of its line: the ram extends that much
+                                self.correct(i, shortfall, t_s);
+                                continue;
+                            }
+                        }
+                        self.cycles[i].reference = None;
                         self.cycles[i].pushed_this_cycle = true;
                         self.cycles[i].enter(Phase::Set, t_s);
                     }
@@ -705,6 +841,16 @@ impl FaceSim {
                 let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
                 self.controllers[i].reset(q);
                 self.tracking[i] = TrackingEstimate::default();
+                let (from_m, push_m) = if self.cfg.alignment.enabled {
+                    // the pan's surveyed distance to its line
+                    let (_, pan_x) = self.survey(i);
+                    (q, self.alignment_target(i).1 - pan_x)
+                } else {
+                    (self.cycles[i].pulled_stroke_m, adv.step_m)
+                };
+                self.cycles[i].corrections = 0;
+                self.cycles[i].push_from_m = from_m;
+                self.cycles[i].push_m = push_m;
                 self.cycles[i].enter(Phase::Pushing, t_s);
             }
         }
@@ -729,12 +875,13 @@ impl FaceSim {
         let c = &self.cycles[i];
         match c.phase {
             Phase::Pulling => c.reference.as_ref().map(|r| r.sample(t_s)),
+            Phase::Pushing if c.reference.is_some() => c.reference.as_ref().map(|r| r.sample(t_s)),
             Phase::Pushing => Some(snake_reference(
                 &self.sequencer.front.sample(t_s),
                 self.face.supports[i].y_m,
                 self.snake_length_m(),
-                self.cfg.advance.step_m,
-                c.pulled_stroke_m,
+                c.push_m,
+                c.push_from_m,
             )),
             _ => None,
         }
@@ -753,6 +900,7 @@ impl FaceSim {
                 mean_abs_error_mm: p.sum_abs / p.n.max(1) as f64 * 1e3,
                 rms_error_mm: (p.sum_sq / p.n.max(1) as f64).sqrt() * 1e3,
                 base_travel_mm: p.travel * 1e3,
+                corrections: p.corrections,
             })
             .collect();
         let (smax, ssum, sn) = self.sync;

@@ -15,6 +15,8 @@ use rapier3d::prelude::*;
 pub const PITCH_M: f64 = 1.5;
 /// Pan origin ahead of the base origin with the ram retracted [m] (`urdf/README.md`).
 pub const PAN_OFFSET_M: f64 = 1.86;
+/// Yaw range of the pan about its push-bar pin [rad].
+const PUSH_PIN_YAW_LIMIT_RAD: f32 = 0.1;
 /// Half-length of a pan: its chain connectors sit at its ends [m].
 const PAN_HALF_LENGTH_M: f32 = 0.75;
 /// Height of the pan-to-pan connectors [m].
@@ -210,7 +212,8 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     }
 
     let n = cfg.supports;
-    let step = cfg.advance.step_m as f32;
+    // the ram starts extended by one step plus its reserve (the conveyor was pushed)
+    let step = (cfg.advance.step_m + cfg.advance.ram_reserve_m) as f32;
     let mut supports = Vec::with_capacity(n);
     for i in 0..n {
         let y = PITCH_M * (i as f64 - (n as f64 - 1.0) / 2.0);
@@ -230,7 +233,7 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
             &mut world.colliders,
             &mut world.impulse_joints,
         )?;
-        // Start with the ram extended by one step: the rod and what hangs on it move ahead.
+        // Start with the ram extended: the rod and what hangs on it move ahead.
         for name in ["ram_rod", "push_bar"] {
             let h = link(&inst, name, &surl)?;
             let b = &mut world.bodies[h];
@@ -277,17 +280,23 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         let pan = link(&pan_inst, "line_pan", &purl)?;
         let push_bar = link(&inst, "push_bar", &surl)?;
         let lug = link(&pan_inst, "push_lug", &purl)?;
-        // Push bar to pan: x, y and all rotations locked, heave (z) free, so the pan carries
-        // its own weight on its own contacts (bench/SCENE.md explains why).
+        // Push bar to pan: x, y, roll and pitch locked; heave (z) free, so the pan carries its
+        // own weight on its own contacts (bench/SCENE.md explains why); yaw free within
+        // ±0.1 rad, the conveyor's articulation as it snakes. (The push bar itself, guided in
+        // the base's channel, does not yaw against the base: a second yaw pin at the rod eye
+        // would make push bar and pan a zigzag mechanism the chain cannot hold.)
         let pin = GenericJointBuilder::new(
             JointAxesMask::LIN_X
                 | JointAxesMask::LIN_Y
                 | JointAxesMask::ANG_X
-                | JointAxesMask::ANG_Y
-                | JointAxesMask::ANG_Z,
+                | JointAxesMask::ANG_Y,
         )
         .local_anchor1(Vector::new(1.25, 0.0, 0.0))
         .local_anchor2(Vector::new(-0.46, 0.0, 0.12))
+        .limits(
+            JointAxis::AngZ,
+            [-PUSH_PIN_YAW_LIMIT_RAD, PUSH_PIN_YAW_LIMIT_RAD],
+        )
         .contacts_enabled(false)
         .build();
         world.impulse_joints.insert(push_bar, lug, pin, true);
