@@ -312,7 +312,7 @@ fn default_shearer_speed() -> f64 {
     0.5
 }
 /// The ram's reserve with face alignment on (without it a pull ends on the end stop).
-const ALIGNED_RAM_RESERVE_M: f64 = 0.03;
+const ALIGNED_RAM_RESERVE_M: f64 = 0.06;
 fn default_trail() -> usize {
     2
 }
@@ -374,7 +374,7 @@ pub struct AdvanceConfig {
     pub step_m: f64,
     /// Stroke the ram keeps in hand at the end of a pull [m]: it starts at (and is pushed back
     /// to) step + reserve and a pull ends at the reserve, clear of the end stop, so that the
-    /// alignment's correction moves have room. Defaults to 0.03 m with face alignment on and
+    /// alignment's correction moves have room. Defaults to 0.06 m with face alignment on and
     /// to 0 without (the pull ends on the end stop, which makes its length exact).
     pub ram_reserve_m: f64,
     /// Duration of a pull (ram retraction by one step) [s].
@@ -416,8 +416,8 @@ pub struct RamDisturbance {
 /// * A pull aims `approach_short_m` short of the line (from the surveyed base).
 /// * After a pull, while the surveyed base is more than `tolerance_m` short of its line, the
 ///   ram makes a correction move of `correction_gain` × the shortfall (legs still lowered), up
-///   to `max_corrections` times, one support at a time among neighbours (a pulled base drags
-///   its neighbour). This takes out what the conveyor gave way while it was pulled against.
+///   to `max_corrections` times, one support at a time among neighbours and none beside a
+///   neighbour still being set (a pulled base drags its neighbour). This takes out what the conveyor gave way while it was pulled against.
 /// * A push moves the pan by the surveyed distance to its line instead of by one step, and is
 ///   corrected the same way (both directions: the base is set).
 ///

@@ -579,15 +579,17 @@ impl FaceSim {
         if !a.enabled || self.cycles[i].corrections >= a.max_corrections {
             return Correction::None;
         }
-        // A neighbour's correction drags this support along: one at a time.
+        // A neighbour's correction drags a lowered base along, and a base still being set
+        // along with it: one base moves at a time, and only beside set ones.
         let n = self.cfg.supports;
         let busy = |j: usize| {
             let c = &self.cycles[j];
-            c.corrections > 0
-                && matches!(c.phase, Phase::Pulling | Phase::Pushing)
+            let correcting = c.corrections > 0
+                && c.phase == Phase::Pulling
                 && c.reference
                     .as_ref()
-                    .is_some_and(|r| t_s < r.start_s + r.duration_s + MOVE_SETTLE_S)
+                    .is_some_and(|r| t_s < r.start_s + r.duration_s + MOVE_SETTLE_S);
+            correcting || c.phase == Phase::Setting
         };
         if !pan && ((i > 0 && busy(i - 1)) || (i + 1 < n && busy(i + 1))) {
             return Correction::Wait;
