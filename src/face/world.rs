@@ -5,7 +5,8 @@
 //! World frame: x towards the coal face (the advance direction), y along the face, z up — the
 //! URDFs' own frames. Support i stands at y_i = 1.5·(i − (N − 1)/2): the face is centred on
 //! the origin, so f32 positions keep ≈ 10 µm resolution even on a 300-support (450 m) face.
-//! Every support starts set with its ram extended by one step (the conveyor was pushed).
+//! Every support starts set with its ram extended by one step plus its reserve (the conveyor
+//! was pushed).
 
 use super::config::FaceScenario;
 use crate::twin::{instantiate, load_model, Instanced, TwinError};
