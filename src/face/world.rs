@@ -1,6 +1,6 @@
 //! Building the face in rapier: a floor and a roof, N shield supports and N line pans from
 //! their URDFs, the pans chained with yaw-limited joints, each push bar pinned to its pan with
-//! the pan's heave left free.
+//! the pan's heave and yaw left free.
 //!
 //! World frame: x towards the coal face (the advance direction), y along the face, z up — the
 //! URDFs' own frames. Support i stands at y_i = 1.5·(i − (N − 1)/2): the face is centred on
