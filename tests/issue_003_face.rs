@@ -50,7 +50,7 @@ fn resting_supports_do_not_drift() {
         3,
         &[
             ("settle_s = 1.0", "settle_s = 100.0"),
-            ("max_duration_s = 400.0", "max_duration_s = 63.0"),
+            ("max_duration_s = 1000.0", "max_duration_s = 63.0"),
         ],
     );
     let mut sim = FaceSim::new(cfg).expect("face builds");
@@ -238,7 +238,7 @@ fn the_same_seed_gives_bit_identical_metrics() {
     let run = || {
         let mut sim = FaceSim::new(face(
             4,
-            &[("max_duration_s = 400.0", "max_duration_s = 16.0")],
+            &[("max_duration_s = 1000.0", "max_duration_s = 16.0")],
         ))
         .expect("builds");
         while !sim.finished() {

@@ -426,7 +426,7 @@ fn a_face_run_logs_geometry_transforms_and_cylinder_scalars() {
     )
     .expect("shipped face")
     .replace("supports = 30", "supports = 3")
-    .replace("max_duration_s = 400.0", "max_duration_s = 4.0");
+    .replace("max_duration_s = 1000.0", "max_duration_s = 4.0");
     let scenario = dir.path().join("face3.toml");
     std::fs::write(&scenario, text).expect("write");
     // the recording goes into the output folder, which does not exist yet
