@@ -1,6 +1,6 @@
 //! The face run loop. Each physics step:
-//! **sequence** (phase transitions from the measured strokes and pressures; which supports
-//! are simulated) → **measure** (ram strokes through the seeded sensor) → **control** (PI or
+//! **sequence** (phase transitions from the measured strokes and pressures, with the face
+//! alignment's survey and correction moves when it is on; which supports are simulated) → **measure** (ram strokes through the seeded sensor) → **control** (PI or
 //! ROC on each moving ram; open-loop leg valves) → **actuate** (every cylinder's chambers over
 //! the step at the hydraulic sub-step; equal and opposite forces along its joint) →
 //! **integrate** (one rapier step) → **record** (every `log_every_steps`, to the observer).
