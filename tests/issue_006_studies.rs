@@ -383,3 +383,22 @@ fn the_report_ranks_the_parameters_and_draws_its_plots() {
     let e = report::write_report(&db, out.path(), "straightness").expect_err("unknown");
     assert!(e.to_string().contains("--response"));
 }
+
+#[test]
+fn every_shipped_study_loads_with_all_its_cases_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/studies");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).expect("studies folder") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let cases = design::cases(&s);
+            assert!(!cases.is_empty(), "{} has no cases", path.display());
+            for c in &cases {
+                s.scenario(c).unwrap_or_else(|e| panic!("{e}"));
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "only {n} shipped studies");
+}
