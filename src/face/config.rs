@@ -56,70 +56,53 @@ struct FaceFile {
 /// `[alignment]`: face alignment closed on a survey of the absolute base and pan positions
 /// (see [`AlignmentConfig`]).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 struct AlignmentSection {
-    #[serde(default)]
     enabled: bool,
-    #[serde(default = "default_alignment_tolerance")]
     tolerance_m: f64,
-    #[serde(default = "default_alignment_corrections")]
     max_corrections: usize,
-    #[serde(default = "default_alignment_gain")]
     correction_gain: f64,
-    #[serde(default = "default_alignment_short")]
     approach_short_m: f64,
-    #[serde(default = "default_alignment_duration")]
     correction_min_duration_s: f64,
-    #[serde(default)]
     survey_noise_m: f64,
 }
 
+/// The defaults of every `[alignment]` key, the table absent or not.
 impl Default for AlignmentSection {
     fn default() -> Self {
         Self {
             enabled: false,
-            tolerance_m: default_alignment_tolerance(),
-            max_corrections: default_alignment_corrections(),
-            correction_gain: default_alignment_gain(),
-            approach_short_m: default_alignment_short(),
-            correction_min_duration_s: default_alignment_duration(),
+            tolerance_m: 0.2e-3,
+            max_corrections: 6,
+            correction_gain: 0.8,
+            approach_short_m: 0.01,
+            correction_min_duration_s: 1.0,
             survey_noise_m: 0.0,
         }
     }
 }
 
-fn default_alignment_tolerance() -> f64 {
-    0.2e-3
-}
-fn default_alignment_corrections() -> usize {
-    6
-}
-fn default_alignment_gain() -> f64 {
-    0.8
-}
-fn default_alignment_short() -> f64 {
-    0.01
-}
-fn default_alignment_duration() -> f64 {
-    1.0
-}
-
 /// `[disturbance]`: a force on each ram's piston, F_d,i = A_i·sin(2π·f·t + φ_i) (the face
 /// analogue of the paper's F_d1, F_d2), with A_i = A·(1 + s·U(−1, 1)) and φ_i ~ U(0, 2π)
 /// drawn per support from the scenario seed.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 struct DisturbanceSection {
-    #[serde(default)]
     ram_amplitude_n: f64,
-    #[serde(default)]
     ram_amplitude_spread: f64,
-    #[serde(default = "default_disturbance_frequency")]
     frequency_hz: f64,
 }
 
-fn default_disturbance_frequency() -> f64 {
-    0.5
+/// The defaults of every `[disturbance]` key, the table absent or not (the derived default
+/// had left the frequency at 0 without the table and 0.5 Hz with it).
+impl Default for DisturbanceSection {
+    fn default() -> Self {
+        Self {
+            ram_amplitude_n: 0.0,
+            ram_amplitude_spread: 0.0,
+            frequency_hz: 0.5,
+        }
+    }
 }
 
 fn one_u64() -> u64 {
