@@ -23,17 +23,18 @@ fn face(supports: usize, edits: &[(&str, &str)]) -> FaceScenario {
     FaceScenario::from_toml(&t, Path::new("test-face.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The edit that turns the shipped face's alignment off, and one that leaves it on.
-const ALIGNMENT: [(&str, &str); 2] = [
+/// The edit that leaves the shipped face's alignment on (as shipped) or turns it off.
+fn alignment(on: bool) -> (&'static str, &'static str) {
+    const SHIPPED: &str = "enabled = true                # bases";
     (
-        "enabled = true                # bases",
-        "enabled = false               # bases",
-    ),
-    (
-        "enabled = true                # bases",
-        "enabled = true # bases",
-    ),
-];
+        SHIPPED,
+        if on {
+            SHIPPED
+        } else {
+            "enabled = false # bases"
+        },
+    )
+}
 
 fn base_x(sim: &FaceSim, i: usize) -> f64 {
     sim.sample(i).base_x_m
@@ -79,7 +80,7 @@ fn single_pull(aligned: bool) -> (f64, FaceSim, Vec<(f64, f64)>, f64) {
                 "cycles = 1",
                 "cycles = 1\nfirst_support = 2\nlast_support = 2",
             ),
-            ALIGNMENT[usize::from(aligned)],
+            alignment(aligned),
         ],
     );
     let step = cfg.advance.step_m;
@@ -147,7 +148,7 @@ fn uniform_cycle(aligned: bool) -> (FaceSim, facetwin::face::CycleMetrics) {
         &[
             ("friction_spread = 0.05", "friction_spread = 0.0"),
             ("noise = \"uniform\"", "noise = \"none\""),
-            ALIGNMENT[usize::from(aligned)],
+            alignment(aligned),
             ("survey_noise_m = 0.2e-3", "survey_noise_m = 0.0"),
         ],
     );
