@@ -1,7 +1,6 @@
 //! The standalone cylinder obeys its equations: the orifice-limited steady velocity, the blocked
 //! rod's pressure equilibrium, end stops that hold, and sub-step convergence.
 
-use facetwin::hydraulics::orifice::regularised_sqrt;
 use facetwin::hydraulics::{CylinderParams, CylinderPlant};
 use facetwin::load::FrictionLoad;
 use facetwin::scenario::{ControllerKind, Scenario};
@@ -65,10 +64,9 @@ fn constant_opening_reaches_the_orifice_velocity() {
         let s = plant.state;
         let q1 = params.valve_gain_m3_per_s_v_sqrt_pa
             * u
-            * regularised_sqrt(
-                params.supply_pressure_pa - s.pressures.cap_pa,
-                params.laminar_pressure_pa,
-            );
+            * params
+                .laminar_region()
+                .root(params.supply_pressure_pa - s.pressures.cap_pa);
         let leak = params.leakage_m3_per_s_pa * (s.pressures.cap_pa - s.pressures.rod_pa);
         let from_orifice = (q1 - leak) / params.piston_area_m2;
         assert!(
@@ -95,9 +93,7 @@ fn blocked_rod_settles_to_the_documented_pressure_equilibrium() {
     let (mut lo, mut hi) = (0.0, (ps - pr) / 2.0);
     for _ in 0..200 {
         let x = 0.5 * (lo + hi);
-        if k * regularised_sqrt(x, params.laminar_pressure_pa)
-            > params.leakage_m3_per_s_pa * (ps - pr - 2.0 * x)
-        {
+        if k * params.laminar_region().root(x) > params.leakage_m3_per_s_pa * (ps - pr - 2.0 * x) {
             hi = x;
         } else {
             lo = x;

@@ -20,7 +20,7 @@
 //! The same functions, evaluated at the true kinematic state, define the "true" D that the
 //! metrics compare D̂ against.
 
-use crate::hydraulics::orifice::regularised_sqrt;
+use crate::hydraulics::orifice::LaminarRegion;
 use crate::hydraulics::CylinderParams;
 
 /// The model terms of eq 10 at one state.
@@ -127,6 +127,8 @@ pub struct PreparedModel {
     leak_beta_m: f64,
     /// f_3 = −b/m [1/s].
     f3: f64,
+    /// The orifice law's laminar region.
+    laminar: LaminarRegion,
 }
 
 impl PreparedModel {
@@ -145,6 +147,7 @@ impl PreparedModel {
             gain_beta_m: p.valve_gain_m3_per_s_v_sqrt_pa * beta_m,
             leak_beta_m: beta_m * p.leakage_m3_per_s_pa,
             f3: -p.viscous_damping_n_s_per_m / p.mass_kg,
+            laminar: p.laminar_region(),
         }
     }
 
@@ -196,21 +199,11 @@ impl PreparedModel {
     #[inline]
     pub fn valve_term(&self, st: &StateTerms, (p1, p2): (f64, f64), command_positive: bool) -> f64 {
         let p = &self.params;
-        let (ps, pr, lam) = (
-            p.supply_pressure_pa,
-            p.return_pressure_pa,
-            p.laminar_pressure_pa,
-        );
+        let (ps, pr, lam) = (p.supply_pressure_pa, p.return_pressure_pa, self.laminar);
         let (r1, r2) = if command_positive {
-            (
-                regularised_sqrt(ps - p1, lam),
-                regularised_sqrt(p2 - pr, lam),
-            )
+            (lam.root(ps - p1), lam.root(p2 - pr))
         } else {
-            (
-                regularised_sqrt(p1 - pr, lam),
-                regularised_sqrt(ps - p2, lam),
-            )
+            (lam.root(p1 - pr), lam.root(ps - p2))
         };
         let (a1, a2) = (p.piston_area_m2, p.annulus_area_m2);
         let g1 = self.gain_beta_m * (a1 * r1 * st.inv_v1 + a2 * r2 * st.inv_v2);

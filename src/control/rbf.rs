@@ -24,9 +24,10 @@ use serde::Serialize;
 pub const MAX_INPUTS: usize = 3;
 /// Largest number of centres per axis.
 pub const MAX_CENTRES_PER_AXIS: usize = 7;
-const MAX_NODES: usize = 343;
 /// Largest number of grid rows (nodes that share all coordinates but the last).
-const MAX_ROWS: usize = MAX_NODES / MAX_CENTRES_PER_AXIS;
+const MAX_ROWS: usize = MAX_CENTRES_PER_AXIS * MAX_CENTRES_PER_AXIS;
+/// Longest stored row: [`MAX_CENTRES_PER_AXIS`] rounded up to an even length.
+const MAX_STRIDE: usize = 8;
 
 /// Network shape and adaptation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -54,17 +55,19 @@ pub struct RbfConfig {
 /// The weights are stored row by row: a row holds the m nodes that share every coordinate but
 /// the last, so node (row r, centre k) has activation h = p_r·q_k with p_r the product of the
 /// row's factors on the other axes and q_k the last axis' factor. The network keeps p and q of
-/// the last input instead of the m^d activations: D̂ = Σ_r p_r·(Σ_k Ŵ_rk·q_k), and the
+/// the last input instead of the m^d activations: D̂ = Σ_k q_k·(Σ_r p_r·Ŵ_rk), and the
 /// adaptation forms each h = p_r·q_k as it goes.
+///
+/// A row is stored padded to an even length s (m rounded up) with q_k = 0 and Ŵ_rk = 0 in the
+/// padding, so that both loops run over whole pairs of nodes (two to a vector register) with
+/// no odd node left over; a padded weight stays 0, since its drive q_k is 0.
 #[derive(Debug, Clone)]
 pub struct RbfNetwork {
     cfg: RbfConfig,
-    nodes: usize,
     rows: usize,
-    weights: [f64; MAX_NODES],
+    weights: [f64; MAX_ROWS * MAX_STRIDE],
     row_factors: [f64; MAX_ROWS],
-    last_factors: [f64; MAX_CENTRES_PER_AXIS],
-    activations: [f64; MAX_NODES],
+    last_factors: [f64; MAX_STRIDE],
     grid: AxisGrid,
 }
 
@@ -81,10 +84,10 @@ struct AxisGrid {
 }
 
 impl AxisGrid {
-    /// exp(−(x − c_k)²/b²) for k < `M` at the normalised input `raw` (non-finite inputs count
-    /// as 0).
+    /// exp(−(x − c_k)²/b²) for k < `M`, then zeros up to `S`, at the normalised input `raw`
+    /// (non-finite inputs count as 0).
     #[inline(always)]
-    fn factors<const M: usize>(&self, raw: f64) -> [f64; M] {
+    fn factors<const M: usize, const S: usize>(&self, raw: f64) -> [f64; S] {
         let x = if raw.is_finite() {
             raw.max(self.lo).min(self.hi)
         } else {
@@ -93,8 +96,8 @@ impl AxisGrid {
         let off = x - self.centre_min;
         let mut gk = exp(-off * off * self.inv_b2);
         let r = exp(2.0 * off * self.spacing * self.inv_b2);
-        let mut out = [0.0; M];
-        for (g, ratio) in out.iter_mut().zip(&self.ratio_const) {
+        let mut out = [0.0; S];
+        for (g, ratio) in out.iter_mut().zip(&self.ratio_const).take(M) {
             *g = gk;
             gk *= r * ratio;
         }
@@ -102,32 +105,55 @@ impl AxisGrid {
     }
 }
 
-/// Σ_k a_k·b_k in two interleaved partial sums (a shorter chain of dependent additions).
-#[inline(always)]
-fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
-    let (mut even, mut odd) = (0.0, 0.0);
-    for k in (0..M).step_by(2) {
-        even += a[k] * b[k];
-        if k + 1 < M {
-            odd += a[k + 1] * b[k + 1];
+/// Calls `$self.$f::<M, S, D>($args)` for the network's m = M centres per axis, S its padded
+/// row length and d = D inputs, so that every loop has a length known at compile time (and is
+/// unrolled into whole pairs of nodes).
+macro_rules! by_shape {
+    ($self:ident . $f:ident ( $($arg:expr),* )) => {
+        match ($self.cfg.centres_per_axis, $self.cfg.inputs) {
+            (2, 1) => $self.$f::<2, 2, 1>($($arg),*),
+            (2, 2) => $self.$f::<2, 2, 2>($($arg),*),
+            (2, _) => $self.$f::<2, 2, 3>($($arg),*),
+            (3, 1) => $self.$f::<3, 4, 1>($($arg),*),
+            (3, 2) => $self.$f::<3, 4, 2>($($arg),*),
+            (3, _) => $self.$f::<3, 4, 3>($($arg),*),
+            (4, 1) => $self.$f::<4, 4, 1>($($arg),*),
+            (4, 2) => $self.$f::<4, 4, 2>($($arg),*),
+            (4, _) => $self.$f::<4, 4, 3>($($arg),*),
+            (5, 1) => $self.$f::<5, 6, 1>($($arg),*),
+            (5, 2) => $self.$f::<5, 6, 2>($($arg),*),
+            (5, _) => $self.$f::<5, 6, 3>($($arg),*),
+            (6, 1) => $self.$f::<6, 6, 1>($($arg),*),
+            (6, 2) => $self.$f::<6, 6, 2>($($arg),*),
+            (6, _) => $self.$f::<6, 6, 3>($($arg),*),
+            (_, 1) => $self.$f::<7, 8, 1>($($arg),*),
+            (_, 2) => $self.$f::<7, 8, 2>($($arg),*),
+            (_, _) => $self.$f::<7, 8, 3>($($arg),*),
         }
-    }
-    even + odd
+    };
 }
 
-/// Σ_r p_r·(Σ_k Ŵ_rk·q_k) for the weights stored row by row.
+/// Rows m^{d−1} of a network of m = `M` centres per axis and d = `D` inputs (a constant
+/// wherever M and D are).
 #[inline(always)]
-fn output_of<const M: usize>(weights: &[f64], rows: &[f64], q: &[f64; M]) -> f64 {
-    let (mut even, mut odd) = (0.0, 0.0);
-    for (r, (w_row, &p)) in weights.chunks_exact(M).zip(rows).enumerate() {
-        let Some(w) = w_row.first_chunk::<M>() else {
-            continue;
-        };
-        if r % 2 == 0 {
-            even += p * dot(w, q);
-        } else {
-            odd += p * dot(w, q);
+const fn rows_of<const M: usize, const D: usize>() -> usize {
+    M.pow(D as u32 - 1)
+}
+
+/// D̂ = Σ_k q_k·(Σ_r p_r·Ŵ_rk) for the weights stored in rows of `S` (type doc): the column sums
+/// first, element by element over whole rows, then one dot product.
+#[inline(always)]
+fn output_of<const S: usize>(weights: &[f64], rows: &[f64], q: &[f64; S]) -> f64 {
+    let mut columns = [0.0; S];
+    for (w_row, &p) in weights.chunks_exact(S).zip(rows) {
+        for (c, &w) in columns.iter_mut().zip(w_row) {
+            *c += p * w;
         }
+    }
+    let (mut even, mut odd) = (0.0, 0.0);
+    for (c, qk) in columns.chunks_exact(2).zip(q.chunks_exact(2)) {
+        even += c[0] * qk[0];
+        odd += c[1] * qk[1];
     }
     even + odd
 }
@@ -144,12 +170,10 @@ impl RbfNetwork {
         }
         Self {
             cfg,
-            nodes: m.pow(cfg.inputs as u32),
             rows: m.pow(cfg.inputs as u32 - 1),
-            weights: [0.0; MAX_NODES],
+            weights: [0.0; MAX_ROWS * MAX_STRIDE],
             row_factors: [0.0; MAX_ROWS],
-            last_factors: [0.0; MAX_CENTRES_PER_AXIS],
-            activations: [0.0; MAX_NODES],
+            last_factors: [0.0; MAX_STRIDE],
             grid: AxisGrid {
                 lo: cfg.centre_min - 2.0 * cfg.width,
                 hi: cfg.centre_max + 2.0 * cfg.width,
@@ -163,133 +187,98 @@ impl RbfNetwork {
 
     /// Number of nodes m^d.
     pub fn nodes(&self) -> usize {
-        self.nodes
+        self.rows * self.cfg.centres_per_axis
     }
 
-    /// Current weights Ŵ.
-    pub fn weights(&self) -> &[f64] {
-        &self.weights[..self.nodes]
+    /// Stored row length s: m rounded up to an even number.
+    fn stride(&self) -> usize {
+        self.cfg.centres_per_axis.next_multiple_of(2)
+    }
+
+    /// Current weights Ŵ, node by node (row by row, the last coordinate fastest).
+    pub fn weights(&self) -> Vec<f64> {
+        let (m, s) = (self.cfg.centres_per_axis, self.stride());
+        self.weights[..self.rows * s]
+            .chunks_exact(s)
+            .flat_map(|row| row[..m].iter().copied())
+            .collect()
     }
 
     /// Zero the weights.
     pub fn reset(&mut self) {
-        self.weights = [0.0; MAX_NODES];
+        self.weights = [0.0; MAX_ROWS * MAX_STRIDE];
     }
 
-    /// D̂ for the normalised input `lambda` with m = `M` centres per axis: the row factors p
-    /// and last-axis factors q (type doc) are kept for `adapt`, and the output is formed from
-    /// the copies still in registers (reading back what was just stored would stall).
+    /// D̂ for the normalised input `lambda` with m = `M` centres per axis stored in rows of
+    /// `S` and d = `D` inputs: the row factors p and last-axis factors q (type doc) are kept
+    /// for `adapt`, and the output is formed from the copies still in registers (reading back
+    /// what was just stored would stall).
     #[inline(always)]
-    fn factorise_and_output<const M: usize>(&mut self, lambda: &[f64]) -> f64 {
+    fn factorise_and_output<const M: usize, const S: usize, const D: usize>(
+        &mut self,
+        lambda: &[f64],
+    ) -> f64 {
         let grid = self.grid;
-        let nodes = self.nodes;
-        match (self.cfg.inputs, lambda) {
+        let rows = rows_of::<M, D>();
+        let weights = &self.weights[..rows * S];
+        match (D, lambda) {
             (1, &[x, ..]) => {
-                let q = grid.factors::<M>(x);
+                let q = grid.factors::<M, S>(x);
                 self.row_factors[0] = 1.0;
-                self.last_factors[..M].copy_from_slice(&q);
-                output_of::<M>(&self.weights[..nodes], &[1.0], &q)
+                self.last_factors[..S].copy_from_slice(&q);
+                output_of::<S>(weights, &[1.0], &q)
             }
             (2, &[x0, x1, ..]) => {
-                let p = grid.factors::<M>(x0);
-                let q = grid.factors::<M>(x1);
+                let p = grid.factors::<M, M>(x0);
+                let q = grid.factors::<M, S>(x1);
                 self.row_factors[..M].copy_from_slice(&p);
-                self.last_factors[..M].copy_from_slice(&q);
-                output_of::<M>(&self.weights[..nodes], &p, &q)
+                self.last_factors[..S].copy_from_slice(&q);
+                output_of::<S>(weights, &p, &q)
             }
             (_, &[x0, x1, x2, ..]) => {
-                let first = grid.factors::<M>(x0);
-                let second = grid.factors::<M>(x1);
-                let mut rows = [0.0; MAX_ROWS];
-                for (row, &gi) in rows[..M * M].chunks_exact_mut(M).zip(&first) {
+                let first = grid.factors::<M, M>(x0);
+                let second = grid.factors::<M, M>(x1);
+                let mut row_factors = [0.0; MAX_ROWS];
+                for (row, &gi) in row_factors[..rows].chunks_exact_mut(M).zip(&first) {
                     for (p, &gj) in row.iter_mut().zip(&second) {
                         *p = gi * gj;
                     }
                 }
-                let q = grid.factors::<M>(x2);
-                self.row_factors[..M * M].copy_from_slice(&rows[..M * M]);
-                self.last_factors[..M].copy_from_slice(&q);
-                output_of::<M>(&self.weights[..nodes], &rows[..M * M], &q)
+                let q = grid.factors::<M, S>(x2);
+                self.row_factors[..rows].copy_from_slice(&row_factors[..rows]);
+                self.last_factors[..S].copy_from_slice(&q);
+                output_of::<S>(weights, &row_factors[..rows], &q)
             }
             _ => 0.0,
         }
     }
 
-    /// Hidden-layer outputs h(λ) for the normalised input `lambda` (eq 14), kept for `adapt`.
-    pub fn activate(&mut self, lambda: &[f64]) -> &[f64] {
+    /// Hidden-layer outputs h(λ) for the normalised input `lambda` (eq 14), node by node as in
+    /// [`Self::weights`]; the input is kept for `adapt`.
+    pub fn activate(&mut self, lambda: &[f64]) -> Vec<f64> {
         self.evaluate(lambda);
-        let m = self.cfg.centres_per_axis;
-        let last = &self.last_factors[..m];
-        for (h_row, &p) in self.activations[..self.nodes]
-            .chunks_exact_mut(m)
-            .zip(&self.row_factors[..self.rows])
-        {
-            for (h, &q) in h_row.iter_mut().zip(last) {
-                *h = p * q;
-            }
-        }
-        &self.activations[..self.nodes]
+        let last = &self.last_factors[..self.cfg.centres_per_axis];
+        self.row_factors[..self.rows]
+            .iter()
+            .flat_map(|&p| last.iter().map(move |&q| p * q))
+            .collect()
     }
 
     /// D̂ = Ŵᵀ·h(λ) for the normalised input `lambda` (eqs 14, 15); the input is kept for
     /// `adapt`.
     pub fn evaluate(&mut self, lambda: &[f64]) -> f64 {
-        match self.cfg.centres_per_axis {
-            2 => self.evaluate_rows::<2>(lambda),
-            3 => self.evaluate_rows::<3>(lambda),
-            4 => self.evaluate_rows::<4>(lambda),
-            5 => self.evaluate_rows::<5>(lambda),
-            6 => self.evaluate_rows::<6>(lambda),
-            _ => self.evaluate_rows::<7>(lambda),
-        }
-    }
-
-    /// [`Self::evaluate`] for m = `M` centres per axis (loops of known length).
-    fn evaluate_rows<const M: usize>(&mut self, lambda: &[f64]) -> f64 {
-        self.factorise_and_output::<M>(lambda)
-    }
-
-    /// D̂ = Ŵᵀ·h = Σ_r p_r·(Σ_k Ŵ_rk·q_k) at the last input.
-    pub fn output(&self) -> f64 {
-        match self.cfg.centres_per_axis {
-            2 => self.output_rows::<2>(),
-            3 => self.output_rows::<3>(),
-            4 => self.output_rows::<4>(),
-            5 => self.output_rows::<5>(),
-            6 => self.output_rows::<6>(),
-            _ => self.output_rows::<7>(),
-        }
-    }
-
-    /// [`Self::output`] for m = `M` centres per axis.
-    #[inline(always)]
-    fn output_rows<const M: usize>(&self) -> f64 {
-        let Some(q) = self.last_factors.first_chunk::<M>() else {
-            return 0.0;
-        };
-        output_of::<M>(
-            &self.weights[..self.nodes],
-            &self.row_factors[..self.rows],
-            q,
-        )
+        by_shape!(self.factorise_and_output(lambda))
     }
 
     /// One Euler step of eq 29 with leakage and projection, over `dt_s`, driven by `e3`, at the
     /// last input (h = p_r·q_k).
     pub fn adapt(&mut self, e3: f64, dt_s: f64) {
-        match self.cfg.centres_per_axis {
-            2 => self.adapt_rows::<2>(e3, dt_s),
-            3 => self.adapt_rows::<3>(e3, dt_s),
-            4 => self.adapt_rows::<4>(e3, dt_s),
-            5 => self.adapt_rows::<5>(e3, dt_s),
-            6 => self.adapt_rows::<6>(e3, dt_s),
-            _ => self.adapt_rows::<7>(e3, dt_s),
-        }
+        by_shape!(self.adapt_rows(e3, dt_s))
     }
 
-    /// [`Self::adapt`] for m = `M` centres per axis.
+    /// [`Self::adapt`] for m = `M` centres per axis stored in rows of `S`, d = `D` inputs.
     #[inline]
-    fn adapt_rows<const M: usize>(&mut self, e3: f64, dt_s: f64) {
+    fn adapt_rows<const M: usize, const S: usize, const D: usize>(&mut self, e3: f64, dt_s: f64) {
         if !e3.is_finite() {
             return;
         }
@@ -298,12 +287,13 @@ impl RbfNetwork {
         let decay = 1.0 - g * self.cfg.leakage_per_s;
         let drive = g * e3;
         let lim = self.cfg.weight_limit;
-        let Some(&q) = self.last_factors.first_chunk::<M>() else {
+        let Some(&q) = self.last_factors.first_chunk::<S>() else {
             return;
         };
-        for (w_row, &p) in self.weights[..self.nodes]
-            .chunks_exact_mut(M)
-            .zip(&self.row_factors[..self.rows])
+        let rows = rows_of::<M, D>();
+        for (w_row, &p) in self.weights[..rows * S]
+            .chunks_exact_mut(S)
+            .zip(&self.row_factors[..rows])
         {
             let dp = drive * p;
             for (w, &qk) in w_row.iter_mut().zip(&q) {
@@ -338,7 +328,7 @@ mod tests {
     fn recurrence_matches_direct_gaussians() {
         let mut net = RbfNetwork::new(cfg(2));
         let lambda = [0.37, -0.81];
-        let h = net.activate(&lambda).to_vec();
+        let h = net.activate(&lambda);
         let c = [-1.0, -0.5, 0.0, 0.5, 1.0];
         for i in 0..5 {
             for j in 0..5 {
@@ -356,6 +346,74 @@ mod tests {
         let mut net = RbfNetwork::new(c);
         for &x in &[-1.0, 0.0, 1.0] {
             assert!(net.activate(&[x]).iter().all(|h| (h - 1.0).abs() < 1e-3));
+        }
+    }
+
+    /// Every shape (d = 1…3, m = 2…7, rows padded or not) against the textbook network: node
+    /// activations from direct Gaussians, D̂ = Σ_j Ŵ_j·h_j, and the Euler step of eq 29 with
+    /// leakage and projection applied to a flat weight vector, over a run of adaptation steps.
+    #[test]
+    fn every_shape_matches_the_direct_network() {
+        for inputs in 1..=MAX_INPUTS {
+            for m in 2..=MAX_CENTRES_PER_AXIS {
+                let c = RbfConfig {
+                    inputs,
+                    centres_per_axis: m,
+                    centre_min: -1.0,
+                    centre_max: 1.0,
+                    width: 0.6,
+                    adaptation_gain: 50.0,
+                    leakage_per_s: 0.05,
+                    weight_limit: 0.2,
+                };
+                let centres: Vec<f64> = (0..m)
+                    .map(|k| -1.0 + 2.0 * k as f64 / (m - 1) as f64)
+                    .collect();
+                let nodes = m.pow(inputs as u32);
+                let mut net = RbfNetwork::new(c);
+                assert_eq!(net.nodes(), nodes);
+                let mut flat = vec![0.0; nodes];
+                for step in 0..40 {
+                    let t = step as f64;
+                    let lambda: Vec<f64> = (0..inputs)
+                        .map(|d| 1.1 * (0.37 * t + 1.3 * d as f64).sin())
+                        .collect();
+                    let h: Vec<f64> = (0..nodes)
+                        .map(|j| {
+                            let mut d2 = 0.0;
+                            let mut rest = j;
+                            for axis in (0..inputs).rev() {
+                                d2 += (lambda[axis] - centres[rest % m]).powi(2);
+                                rest /= m;
+                            }
+                            (-d2 / (c.width * c.width)).exp()
+                        })
+                        .collect();
+                    let want: f64 = flat.iter().zip(&h).map(|(w, h)| w * h).sum();
+                    let got = net.evaluate(&lambda);
+                    assert!(
+                        (got - want).abs() < 1e-12 * (1.0 + want.abs()),
+                        "d = {inputs}, m = {m}, step {step}: D̂ {got} against {want}"
+                    );
+                    let e3 = 0.9 * (0.23 * t).cos();
+                    net.adapt(e3, 1e-2);
+                    let g = c.adaptation_gain * 1e-2;
+                    for (w, h) in flat.iter_mut().zip(&h) {
+                        *w = (*w + g * (e3 * h - c.leakage_per_s * *w))
+                            .clamp(-c.weight_limit, c.weight_limit);
+                    }
+                    let weights = net.weights();
+                    assert_eq!(weights.len(), nodes);
+                    for (j, (a, b)) in weights.iter().zip(&flat).enumerate() {
+                        assert!((a - b).abs() < 1e-12, "d = {inputs}, m = {m}, node {j}");
+                    }
+                }
+                // the projection was reached, so it was exercised
+                assert!(
+                    flat.iter().any(|w| w.abs() == c.weight_limit),
+                    "d = {inputs}, m = {m}: no weight at the bound"
+                );
+            }
         }
     }
 }

@@ -174,8 +174,8 @@ impl RocController {
         }
     }
 
-    /// The compensator's weights.
-    pub fn weights(&self) -> &[f64] {
+    /// The compensator's weights, node by node.
+    pub fn weights(&self) -> Vec<f64> {
         self.nnc.weights()
     }
 
@@ -242,15 +242,6 @@ impl Controller for RocController {
         let dalpha2 = -de1 - c.k2_per_s * de2 + ddalpha1;
         let e3 = z[2] - alpha2;
 
-        // The model's terms depend on the state alone, so both directions' f_1 (through the
-        // inferred pressures) are formed, and inverted, while the compensator evaluates.
-        let st = self.model.state_terms(z[0], z[1], z[2]);
-        let up = self.model.pressures_for_force_pa(st.force_n, true);
-        let down = self.model.pressures_for_force_pa(st.force_n, false);
-        let (h_up, h_down) = (st.h(up), st.h(down));
-        let inv_f1_up = 1.0 / self.model.valve_term(&st, up, true);
-        let inv_f1_down = 1.0 / self.model.valve_term(&st, down, false);
-
         let d_hat = if c.nnc_enabled {
             // λ_d = signal_d/scale_d, the signals in the order of [`RbfSignal::index`]
             let signals = [z[0], z[1], z[2], e1, e2, r.velocity_m_s];
@@ -266,6 +257,16 @@ impl Controller for RocController {
         } else {
             0.0
         };
+
+        // The model's terms depend on the state alone, so both directions' f_1 (through the
+        // inferred pressures) are formed, and inverted, before the direction is known. (After
+        // the compensator's call rather than before it: fewer values to keep across the call.)
+        let st = self.model.state_terms(z[0], z[1], z[2]);
+        let up = self.model.pressures_for_force_pa(st.force_n, true);
+        let down = self.model.pressures_for_force_pa(st.force_n, false);
+        let (h_up, h_down) = (st.h(up), st.h(down));
+        let inv_f1_up = 1.0 / self.model.valve_term(&st, up, true);
+        let inv_f1_down = 1.0 / self.model.valve_term(&st, down, false);
 
         let robust = c.robust_gain_m_s3 * (e3 * self.inv_robust_boundary).clamp(-1.0, 1.0);
         let partial = dalpha2 - e2 - c.k3_per_s * e3 - d_hat - robust;

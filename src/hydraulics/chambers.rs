@@ -1,7 +1,7 @@
 //! Chamber pressure dynamics of the asymmetric cylinder (paper eq 3) and the valve (x_v = k_v·u,
 //! optional first-order lag).
 
-use super::orifice::{port_roots, valve_flows_m3_s};
+use super::orifice::{port_roots, valve_flows_m3_s, LaminarRegion};
 use super::params::CylinderParams;
 
 /// Pressures in the two chambers [Pa].
@@ -85,7 +85,7 @@ pub fn pressure_rates_pa_s(
         pressures.rod_pa,
         p.supply_pressure_pa,
         p.return_pressure_pa,
-        p.laminar_pressure_pa,
+        p.laminar_region(),
     );
     let leak = p.leakage_m3_per_s_pa * (pressures.cap_pa - pressures.rod_pa);
     let (beta_v1, beta_v2) = stiffness_per_volume(p, y_m);
@@ -124,8 +124,31 @@ impl Valve {
     }
 }
 
-/// One sub-step of `dt_s` of the valve and both chambers with the rod at `y_m` moving at
-/// `v_m_s`: the opening follows the saturated command `u_sat` with weight `lag_weight`
+/// What every chamber sub-step of one interval shares, worked out once per interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberStep {
+    /// Sub-step h [s].
+    pub dt_s: f64,
+    /// [`Valve::lag_weight`] for h.
+    pub lag_weight: f64,
+    /// The orifice law's laminar region.
+    pub laminar: LaminarRegion,
+}
+
+impl ChamberStep {
+    /// The constants of sub-steps of `dt_s` for the cylinder `p`.
+    #[inline]
+    pub fn new(p: &CylinderParams, dt_s: f64) -> Self {
+        Self {
+            dt_s,
+            lag_weight: Valve::lag_weight(p, dt_s),
+            laminar: p.laminar_region(),
+        }
+    }
+}
+
+/// One sub-step of `step.dt_s` of the valve and both chambers with the rod at `y_m` moving at
+/// `v_m_s`: the opening follows the saturated command `u_sat` with weight `step.lag_weight`
 /// ([`Valve::lag_weight`]), then the pressures take an explicit step of eq 3 and are held in
 /// [P_r, P_s]. Shared by the standalone plant and the engine-driven force element.
 ///
@@ -140,11 +163,10 @@ pub fn substep_valve_and_chambers(
     y_m: f64,
     v_m_s: f64,
     u_sat: f64,
-    lag_weight: f64,
-    dt_s: f64,
+    step: &ChamberStep,
     (opening_v, pressures): (&mut f64, &mut ChamberPressures),
 ) {
-    *opening_v += lag_weight * (u_sat - *opening_v);
+    *opening_v += step.lag_weight * (u_sat - *opening_v);
     let u_v = *opening_v;
     let (cap_pa, rod_pa) = (pressures.cap_pa, pressures.rod_pa);
     let (r1, r2) = port_roots(
@@ -153,10 +175,10 @@ pub fn substep_valve_and_chambers(
         rod_pa,
         p.supply_pressure_pa,
         p.return_pressure_pa,
-        p.laminar_pressure_pa,
+        step.laminar,
     );
     let (beta_v1, beta_v2) = stiffness_per_volume(p, y_m);
-    let (c1, c2) = (dt_s * beta_v1, dt_s * beta_v2);
+    let (c1, c2) = (step.dt_s * beta_v1, step.dt_s * beta_v2);
     let k = p.valve_gain_m3_per_s_v_sqrt_pa * u_v;
     let leak = p.leakage_m3_per_s_pa * (cap_pa - rod_pa);
     let cap_base = cap_pa - c1 * (p.piston_area_m2 * v_m_s + leak);

@@ -9,7 +9,9 @@
 //! integrator; it needs one evaluation of the flows and of the friction per sub-step. The
 //! time-varying disturbance is sampled at each sub-step's midpoint.
 
-use super::chambers::{pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, Valve};
+use super::chambers::{
+    pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, ChamberStep, Valve,
+};
 use super::params::CylinderParams;
 use crate::load::{DisturbanceSampler, FrictionLoad};
 
@@ -30,26 +32,23 @@ pub struct CylinderState {
 /// once instead of once per sub-step.
 #[derive(Debug, Clone, Copy)]
 struct RodConstants {
-    /// h [s].
-    dt_s: f64,
+    /// The chambers' constants for h, h among them.
+    chambers: ChamberStep,
     /// h/m [s/kg].
     dt_over_mass_s_kg: f64,
     /// −2/v_s, the factor of |ẏ| in the exponent of the friction's tanh [s/m].
     tanh_exponent_s_m: f64,
     /// h·F_c/m, the velocity change full friction causes in one sub-step [m/s].
     friction_dv_m_s: f64,
-    /// [`Valve::lag_weight`] for h.
-    lag_weight: f64,
 }
 
 impl RodConstants {
     fn new(p: &CylinderParams, load: &FrictionLoad, dt_s: f64) -> Self {
         Self {
-            dt_s,
+            chambers: ChamberStep::new(p, dt_s),
             dt_over_mass_s_kg: dt_s / p.mass_kg,
             tanh_exponent_s_m: -2.0 * (1.0 / load.friction_velocity_m_s),
             friction_dv_m_s: dt_s / p.mass_kg * load.friction_n,
-            lag_weight: Valve::lag_weight(p, dt_s),
         }
     }
 }
@@ -120,14 +119,13 @@ impl CylinderPlant {
             state: s,
             ..
         } = self;
-        let dt_s = rod.dt_s;
+        let dt_s = rod.chambers.dt_s;
         substep_valve_and_chambers(
             p,
             s.position_m,
             s.velocity_m_s,
             u_sat,
-            rod.lag_weight,
-            dt_s,
+            &rod.chambers,
             (&mut s.valve_opening_v, &mut s.pressures),
         );
         let v = s.velocity_m_s;

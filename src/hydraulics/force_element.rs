@@ -8,7 +8,7 @@
 //! the mean over the sub-steps, so the impulse handed to the engine equals the one the chambers
 //! delivered.
 
-use super::chambers::{substep_valve_and_chambers, ChamberPressures, Valve};
+use super::chambers::{substep_valve_and_chambers, ChamberPressures, ChamberStep, Valve};
 use super::params::CylinderParams;
 
 /// Valve and chamber state of one cylinder whose rod motion comes from outside.
@@ -52,7 +52,7 @@ impl CylinderForceElement {
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         let u = Valve::saturate(&p, command_v);
-        let w = Valve::lag_weight(&p, h);
+        let step = ChamberStep::new(&p, h);
         let mut sum_force = 0.0;
         for i in 0..n {
             let y = y_m + v_m_s * (i as f64 + 0.5) * h;
@@ -61,8 +61,7 @@ impl CylinderForceElement {
                 y,
                 v_m_s,
                 u,
-                w,
-                h,
+                &step,
                 (&mut self.valve_opening_v, &mut self.pressures),
             );
             sum_force += self.pressures.force_n(&p);

@@ -3,6 +3,7 @@
 //! Two named sets ship: [`CylinderParams::simulation`] (Section 4, the ZY3200/08/18D advancing
 //! cylinder) and [`CylinderParams::rig`] (Section 5, Table 1). All values are SI.
 
+use super::orifice::LaminarRegion;
 use serde::Serialize;
 
 /// Parameters of one cylinder, its servo valve and its stroke end stops.
@@ -47,6 +48,12 @@ pub struct CylinderParams {
 }
 
 impl CylinderParams {
+    /// The orifice law's laminar region below [`Self::laminar_pressure_pa`].
+    #[inline]
+    pub fn laminar_region(&self) -> LaminarRegion {
+        LaminarRegion::new(self.laminar_pressure_pa)
+    }
+
     /// Section 4 simulation set (ZY3200/08/18D advancing cylinder, 12 t moving mass).
     ///
     /// The paper omits the valve gain. We take k_t = 5·10⁻⁸ m³/(s·V·√Pa): at 10 V and the ~26 MPa
