@@ -17,7 +17,7 @@
 //! centres c_k = c_0 + k·Δ, g_{k+1} = g_k·exp(2(x − c_0)Δ/b²)·exp(−(2k+1)Δ²/b²), and the grid
 //! node is the product of its axes' factors.
 
-use crate::math::exp;
+use crate::math::exp_lanes;
 use serde::Serialize;
 
 /// Largest input dimension.
@@ -55,8 +55,10 @@ pub struct RbfConfig {
 /// The weights are stored row by row: a row holds the m nodes that share every coordinate but
 /// the last, so node (row r, centre k) has activation h = p_r·q_k with p_r the product of the
 /// row's factors on the other axes and q_k the last axis' factor. The network keeps p and q of
-/// the last input instead of the m^d activations: D̂ = Σ_k q_k·(Σ_r p_r·Ŵ_rk), and the
-/// adaptation forms each h = p_r·q_k as it goes.
+/// the last input's two exponentials per axis instead of the m^d activations: D̂ =
+/// Σ_k q_k·(Σ_r p_r·Ŵ_rk), and the adaptation forms the factors again (a few products; the
+/// factors reloaded from memory in pairs, right after they were stored one by one, would stall
+/// store forwarding) and each h = p_r·q_k as it goes.
 ///
 /// A row is stored padded to an even length s (m rounded up) with q_k = 0 and Ŵ_rk = 0 in the
 /// padding, so that both loops run over whole pairs of nodes (two to a vector register) with
@@ -66,8 +68,8 @@ pub struct RbfNetwork {
     cfg: RbfConfig,
     rows: usize,
     weights: [f64; MAX_ROWS * MAX_STRIDE],
-    row_factors: [f64; MAX_ROWS],
-    last_factors: [f64; MAX_STRIDE],
+    /// [g_0, r] of each axis at the last input (see [`AxisGrid::factors`]).
+    axis_exps: [[f64; 2]; MAX_INPUTS],
     grid: AxisGrid,
 }
 
@@ -84,18 +86,28 @@ struct AxisGrid {
 }
 
 impl AxisGrid {
-    /// exp(−(x − c_k)²/b²) for k < `M`, then zeros up to `S`, at the normalised input `raw`
-    /// (non-finite inputs count as 0).
+    /// The exponents −(x − c_0)²/b² and 2(x − c_0)Δ/b² of the first factor and of the
+    /// recurrence's ratio (module doc) at the normalised input `raw` (non-finite inputs count
+    /// as 0).
     #[inline(always)]
-    fn factors<const M: usize, const S: usize>(&self, raw: f64) -> [f64; S] {
+    fn exponents(&self, raw: f64) -> [f64; 2] {
         let x = if raw.is_finite() {
             raw.max(self.lo).min(self.hi)
         } else {
             0.0
         };
         let off = x - self.centre_min;
-        let mut gk = exp(-off * off * self.inv_b2);
-        let r = exp(2.0 * off * self.spacing * self.inv_b2);
+        [
+            -off * off * self.inv_b2,
+            2.0 * off * self.spacing * self.inv_b2,
+        ]
+    }
+
+    /// exp(−(x − c_k)²/b²) for k < `M`, then zeros up to `S`, from the exponentials
+    /// `[g_0, r]` of [`Self::exponents`].
+    #[inline(always)]
+    fn factors<const M: usize, const S: usize>(&self, [g0, r]: [f64; 2]) -> [f64; S] {
+        let mut gk = g0;
         let mut out = [0.0; S];
         for (g, ratio) in out.iter_mut().zip(&self.ratio_const).take(M) {
             *g = gk;
@@ -172,8 +184,7 @@ impl RbfNetwork {
             cfg,
             rows: m.pow(cfg.inputs as u32 - 1),
             weights: [0.0; MAX_ROWS * MAX_STRIDE],
-            row_factors: [0.0; MAX_ROWS],
-            last_factors: [0.0; MAX_STRIDE],
+            axis_exps: [[1.0, 1.0]; MAX_INPUTS],
             grid: AxisGrid {
                 lo: cfg.centre_min - 2.0 * cfg.width,
                 hi: cfg.centre_max + 2.0 * cfg.width,
@@ -209,58 +220,66 @@ impl RbfNetwork {
         self.weights = [0.0; MAX_ROWS * MAX_STRIDE];
     }
 
+    /// The row factors p (the first m^{d−1}, row by row) and the last axis' factors q (padded
+    /// to `S`) of a network of m = `M` centres per axis and d = `D` inputs, from each axis'
+    /// exponentials `exps`.
+    #[inline(always)]
+    fn factors_of<const M: usize, const S: usize, const D: usize>(
+        &self,
+        exps: &[[f64; 2]; MAX_INPUTS],
+    ) -> ([f64; MAX_ROWS], [f64; S]) {
+        let grid = &self.grid;
+        let mut rows = [0.0; MAX_ROWS];
+        match D {
+            1 => rows[0] = 1.0,
+            2 => rows[..M].copy_from_slice(&grid.factors::<M, M>(exps[0])),
+            _ => {
+                let first = grid.factors::<M, M>(exps[0]);
+                let second = grid.factors::<M, M>(exps[1]);
+                for (row, &gi) in rows[..M * M].chunks_exact_mut(M).zip(&first) {
+                    for (p, &gj) in row.iter_mut().zip(&second) {
+                        *p = gi * gj;
+                    }
+                }
+            }
+        }
+        (rows, grid.factors::<M, S>(exps[D - 1]))
+    }
+
     /// D̂ for the normalised input `lambda` with m = `M` centres per axis stored in rows of
-    /// `S` and d = `D` inputs: the row factors p and last-axis factors q (type doc) are kept
-    /// for `adapt`, and the output is formed from the copies still in registers (reading back
-    /// what was just stored would stall).
+    /// `S` and d = `D` inputs; each axis' exponentials are kept for `adapt`, two to a vector
+    /// register.
     #[inline(always)]
     fn factorise_and_output<const M: usize, const S: usize, const D: usize>(
         &mut self,
         lambda: &[f64],
     ) -> f64 {
-        let grid = self.grid;
-        let rows = rows_of::<M, D>();
-        let weights = &self.weights[..rows * S];
-        match (D, lambda) {
-            (1, &[x, ..]) => {
-                let q = grid.factors::<M, S>(x);
-                self.row_factors[0] = 1.0;
-                self.last_factors[..S].copy_from_slice(&q);
-                output_of::<S>(weights, &[1.0], &q)
-            }
-            (2, &[x0, x1, ..]) => {
-                let p = grid.factors::<M, M>(x0);
-                let q = grid.factors::<M, S>(x1);
-                self.row_factors[..M].copy_from_slice(&p);
-                self.last_factors[..S].copy_from_slice(&q);
-                output_of::<S>(weights, &p, &q)
-            }
-            (_, &[x0, x1, x2, ..]) => {
-                let first = grid.factors::<M, M>(x0);
-                let second = grid.factors::<M, M>(x1);
-                let mut row_factors = [0.0; MAX_ROWS];
-                for (row, &gi) in row_factors[..rows].chunks_exact_mut(M).zip(&first) {
-                    for (p, &gj) in row.iter_mut().zip(&second) {
-                        *p = gi * gj;
-                    }
-                }
-                let q = grid.factors::<M, S>(x2);
-                self.row_factors[..rows].copy_from_slice(&row_factors[..rows]);
-                self.last_factors[..S].copy_from_slice(&q);
-                output_of::<S>(weights, &row_factors[..rows], &q)
-            }
-            _ => 0.0,
+        let Some(x) = lambda.first_chunk::<D>() else {
+            return 0.0;
+        };
+        let mut exps = [[1.0, 1.0]; MAX_INPUTS];
+        for (e, &xd) in exps.iter_mut().zip(x) {
+            *e = exp_lanes(self.grid.exponents(xd));
         }
+        self.axis_exps = exps;
+        let (rows, q) = self.factors_of::<M, S, D>(&exps);
+        let n = rows_of::<M, D>();
+        output_of::<S>(&self.weights[..n * S], &rows[..n], &q)
     }
 
     /// Hidden-layer outputs h(λ) for the normalised input `lambda` (eq 14), node by node as in
     /// [`Self::weights`]; the input is kept for `adapt`.
     pub fn activate(&mut self, lambda: &[f64]) -> Vec<f64> {
         self.evaluate(lambda);
-        let last = &self.last_factors[..self.cfg.centres_per_axis];
-        self.row_factors[..self.rows]
+        by_shape!(self.activations())
+    }
+
+    /// h at the last input for m = `M`, stored rows of `S`, d = `D` inputs.
+    fn activations<const M: usize, const S: usize, const D: usize>(&self) -> Vec<f64> {
+        let (rows, q) = self.factors_of::<M, S, D>(&self.axis_exps);
+        rows[..rows_of::<M, D>()]
             .iter()
-            .flat_map(|&p| last.iter().map(move |&q| p * q))
+            .flat_map(|&p| q[..M].iter().map(move |&qk| p * qk))
             .collect()
     }
 
@@ -287,13 +306,11 @@ impl RbfNetwork {
         let decay = 1.0 - g * self.cfg.leakage_per_s;
         let drive = g * e3;
         let lim = self.cfg.weight_limit;
-        let Some(&q) = self.last_factors.first_chunk::<S>() else {
-            return;
-        };
+        let (row_factors, q) = self.factors_of::<M, S, D>(&self.axis_exps);
         let rows = rows_of::<M, D>();
         for (w_row, &p) in self.weights[..rows * S]
             .chunks_exact_mut(S)
-            .zip(&self.row_factors[..rows])
+            .zip(&row_factors[..rows])
         {
             let dp = drive * p;
             for (w, &qk) in w_row.iter_mut().zip(&q) {

@@ -129,6 +129,8 @@ impl Valve {
 pub struct ChamberStep {
     /// Sub-step h [s].
     pub dt_s: f64,
+    /// h·β [Pa·s].
+    pub dt_bulk_modulus_pa_s: f64,
     /// [`Valve::lag_weight`] for h.
     pub lag_weight: f64,
     /// The orifice law's laminar region.
@@ -141,6 +143,7 @@ impl ChamberStep {
     pub fn new(p: &CylinderParams, dt_s: f64) -> Self {
         Self {
             dt_s,
+            dt_bulk_modulus_pa_s: dt_s * p.bulk_modulus_pa,
             lag_weight: Valve::lag_weight(p, dt_s),
             laminar: p.laminar_region(),
         }
@@ -153,7 +156,7 @@ impl ChamberStep {
 /// [P_r, P_s]. Shared by the standalone plant and the engine-driven force element.
 ///
 /// The step is eq 3 as in [`pressure_rates_pa_s`], arranged for the chain of dependent
-/// operations from one sub-step to the next: with c_i = h·β/V_i and k = k_t·u_v,
+/// operations from one sub-step to the next: with c_i = (h·β)/V_i and k = k_t·u_v,
 /// P1 ← P1 − c_1·(A1·ẏ + C_t·(P1 − P2)) + (c_1·k)·r_1 and
 /// P2 ← P2 + c_2·(A2·ẏ + C_t·(P1 − P2)) − (c_2·k)·r_2, so only one multiply and one add
 /// follow each square root r_i.
@@ -177,8 +180,10 @@ pub fn substep_valve_and_chambers(
         p.return_pressure_pa,
         step.laminar,
     );
-    let (beta_v1, beta_v2) = stiffness_per_volume(p, y_m);
-    let (c1, c2) = (step.dt_s * beta_v1, step.dt_s * beta_v2);
+    // two divisions side by side rather than one through V1·V2: the position reaches the
+    // pressures, and through them the next velocity, a multiply and a product sooner
+    let c1 = step.dt_bulk_modulus_pa_s / p.cap_volume_m3(y_m);
+    let c2 = step.dt_bulk_modulus_pa_s / p.rod_volume_m3(y_m);
     let k = p.valve_gain_m3_per_s_v_sqrt_pa * u_v;
     let leak = p.leakage_m3_per_s_pa * (cap_pa - rod_pa);
     let cap_base = cap_pa - c1 * (p.piston_area_m2 * v_m_s + leak);

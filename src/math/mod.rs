@@ -2,4 +2,4 @@
 
 pub mod exp;
 
-pub use exp::exp;
+pub use exp::{exp, exp_lanes};
