@@ -96,7 +96,8 @@ fn exp_in_range(x: f64) -> f64 {
     let j = k & (CELLS as i64 - 1);
     // 2^m with m = (k − j)/CELLS: (k − j)·2^{52 − CELL_BITS} = m·2^52, plus the bias
     let scale = f64::from_bits((((k - j) << (52 - CELL_BITS)) + (1023 << 52)) as u64);
-    TWO_POW_CELL[j as usize] * er * scale
+    // 2^{j/CELLS}·2^m is exact (a power of two scales it), and forms while e^r does
+    (TWO_POW_CELL[j as usize] * scale) * er
 }
 
 #[cfg(test)]
