@@ -138,14 +138,15 @@ pub struct ChamberStep {
 }
 
 impl ChamberStep {
-    /// The constants of sub-steps of `dt_s` for the cylinder `p`.
+    /// The constants of sub-steps of `dt_s` for the cylinder `p` whose orifices have the
+    /// laminar region `laminar` ([`CylinderParams::laminar_region`]).
     #[inline]
-    pub fn new(p: &CylinderParams, dt_s: f64) -> Self {
+    pub fn new(p: &CylinderParams, dt_s: f64, laminar: LaminarRegion) -> Self {
         Self {
             dt_s,
             dt_bulk_modulus_pa_s: dt_s * p.bulk_modulus_pa,
             lag_weight: Valve::lag_weight(p, dt_s),
-            laminar: p.laminar_region(),
+            laminar,
         }
     }
 }

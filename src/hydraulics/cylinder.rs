@@ -12,6 +12,7 @@
 use super::chambers::{
     pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, ChamberStep, Valve,
 };
+use super::orifice::LaminarRegion;
 use super::params::CylinderParams;
 use crate::load::{DisturbanceSampler, FrictionLoad};
 
@@ -43,12 +44,31 @@ struct RodConstants {
 }
 
 impl RodConstants {
-    fn new(p: &CylinderParams, load: &FrictionLoad, dt_s: f64) -> Self {
+    fn new(p: &CylinderParams, fixed: &FixedConstants, load: &FrictionLoad, dt_s: f64) -> Self {
+        let dt_over_mass_s_kg = dt_s * fixed.inv_mass_per_kg;
         Self {
-            chambers: ChamberStep::new(p, dt_s),
-            dt_over_mass_s_kg: dt_s / p.mass_kg,
+            chambers: ChamberStep::new(p, dt_s, fixed.laminar),
+            dt_over_mass_s_kg,
             tanh_exponent_s_m: -2.0 * (1.0 / load.friction_velocity_m_s),
-            friction_dv_m_s: dt_s / p.mass_kg * load.friction_n,
+            friction_dv_m_s: dt_over_mass_s_kg * load.friction_n,
+        }
+    }
+}
+
+/// What the sub-steps need of the parameters alone, worked out when the plant is made.
+#[derive(Debug, Clone, Copy)]
+struct FixedConstants {
+    /// 1/m [1/kg].
+    inv_mass_per_kg: f64,
+    /// The orifices' laminar region.
+    laminar: LaminarRegion,
+}
+
+impl FixedConstants {
+    fn new(p: &CylinderParams) -> Self {
+        Self {
+            inv_mass_per_kg: 1.0 / p.mass_kg,
+            laminar: p.laminar_region(),
         }
     }
 }
@@ -56,8 +76,10 @@ impl RodConstants {
 /// A single cylinder with its parameters and state.
 #[derive(Debug, Clone)]
 pub struct CylinderPlant {
-    /// Physical parameters.
-    pub params: CylinderParams,
+    /// Physical parameters, fixed for the plant's life (see [`Self::params`]).
+    params: CylinderParams,
+    /// What the sub-steps need of `params` alone.
+    fixed: FixedConstants,
     /// Current state.
     pub state: CylinderState,
     /// The disturbance phasor's rotation per sub-step, kept across intervals: (ω·h, sin ω·h,
@@ -71,6 +93,7 @@ impl CylinderPlant {
     pub fn at_rest(params: CylinderParams, position_m: f64, force_n: f64) -> Self {
         Self {
             params,
+            fixed: FixedConstants::new(&params),
             state: CylinderState {
                 position_m,
                 velocity_m_s: 0.0,
@@ -79,6 +102,11 @@ impl CylinderPlant {
             },
             disturbance_rotation: (f64::NAN, 0.0, 1.0),
         }
+    }
+
+    /// The plant's physical parameters.
+    pub fn params(&self) -> &CylinderParams {
+        &self.params
     }
 
     /// End-stop force [N]: a stiff, damped contact that only pushes (no sticking), active
@@ -144,7 +172,7 @@ impl CylinderPlant {
     /// One sub-step of `dt_s` from time `t_s` with the command `command_v` held.
     pub fn step(&mut self, t_s: f64, dt_s: f64, command_v: f64, load: &FrictionLoad) {
         let u = Valve::saturate(&self.params, command_v);
-        let rod = RodConstants::new(&self.params, load, dt_s);
+        let rod = RodConstants::new(&self.params, &self.fixed, load, dt_s);
         let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
         self.substep(&rod, u, d);
     }
@@ -220,7 +248,7 @@ impl CylinderPlant {
         load: &FrictionLoad,
     ) -> (RodConstants, f64, DisturbanceSampler) {
         let u = Valve::saturate(&self.params, command_v);
-        let rod = RodConstants::new(&self.params, load, h_s);
+        let rod = RodConstants::new(&self.params, &self.fixed, load, h_s);
         let angle_rad = load.disturbance_frequency_rad_s * h_s;
         if self.disturbance_rotation.0 != angle_rad {
             let (sin, cos) = load.disturbance_rotation(h_s);

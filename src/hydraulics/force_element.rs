@@ -52,7 +52,7 @@ impl CylinderForceElement {
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         let u = Valve::saturate(&p, command_v);
-        let step = ChamberStep::new(&p, h);
+        let step = ChamberStep::new(&p, h, p.laminar_region());
         let mut sum_force = 0.0;
         for i in 0..n {
             let y = y_m + v_m_s * (i as f64 + 0.5) * h;
