@@ -9,6 +9,7 @@
 //! so the paper's F_d1 = 10 000·tanh(ẏ/0.02) − 3000·sin(πt) is `F_c = 10 000, v_s = 0.02,
 //! A = 3000, ω = π, φ = 0` here (F_load = −F_d).
 
+use crate::math::sin_cos;
 use serde::Serialize;
 
 /// Coulomb-like friction smoothed by tanh plus a sinusoidal disturbance.
@@ -100,7 +101,7 @@ impl FrictionLoad {
     #[inline]
     pub fn disturbance_force_n(&self, t_s: f64) -> f64 {
         self.disturbance_amplitude_n
-            * (self.disturbance_frequency_rad_s * t_s + self.disturbance_phase_rad).sin()
+            * sin_cos(self.disturbance_frequency_rad_s * t_s + self.disturbance_phase_rad).0
     }
 
     /// Total force on the rod [N].
@@ -113,7 +114,7 @@ impl FrictionLoad {
     pub fn sample(&self, t_s: f64, v_m_s: f64) -> LoadSample {
         let th = fast_tanh(v_m_s / self.friction_velocity_m_s);
         let w = self.disturbance_frequency_rad_s;
-        let (sin, cos) = (w * t_s + self.disturbance_phase_rad).sin_cos();
+        let (sin, cos) = sin_cos(w * t_s + self.disturbance_phase_rad);
         LoadSample {
             friction_n: -self.friction_n * th,
             disturbance_n: self.disturbance_amplitude_n * sin,
@@ -130,7 +131,7 @@ impl FrictionLoad {
             -self.friction_n * (1.0 - th * th) * a_m_s2 / self.friction_velocity_m_s;
         let w = self.disturbance_frequency_rad_s;
         friction_rate
-            + self.disturbance_amplitude_n * w * (w * t_s + self.disturbance_phase_rad).cos()
+            + self.disturbance_amplitude_n * w * sin_cos(w * t_s + self.disturbance_phase_rad).1
     }
 
     /// Disturbance samples at the midpoints of sub-steps of `h_s` starting at `t0_s`.
@@ -141,7 +142,7 @@ impl FrictionLoad {
     /// (sin ω·h, cos ω·h): the phasor's rotation per sub-step of `h_s`, fixed for a run, so a
     /// caller may keep it for [`Self::disturbance_sampler_with`].
     pub fn disturbance_rotation(&self, h_s: f64) -> (f64, f64) {
-        (self.disturbance_frequency_rad_s * h_s).sin_cos()
+        sin_cos(self.disturbance_frequency_rad_s * h_s)
     }
 
     /// [`Self::disturbance_sampler`] with the rotation per sub-step given.
@@ -152,7 +153,7 @@ impl FrictionLoad {
         (step_sin, step_cos): (f64, f64),
     ) -> DisturbanceSampler {
         let w = self.disturbance_frequency_rad_s;
-        let (sin, cos) = (w * (t0_s + 0.5 * h_s) + self.disturbance_phase_rad).sin_cos();
+        let (sin, cos) = sin_cos(w * (t0_s + 0.5 * h_s) + self.disturbance_phase_rad);
         DisturbanceSampler {
             sin,
             cos,
