@@ -117,39 +117,32 @@ impl AxisGrid {
     }
 }
 
-/// Calls `$self.$f::<M, S, D>($args)` for the network's m = M centres per axis, S its padded
-/// row length and d = D inputs, so that every loop has a length known at compile time (and is
+/// Calls `$self.$f::<M, S, D, R>($args)` for the network's m = M centres per axis, S its
+/// padded row length, d = D inputs and R = m^{d−1} rows, so that every loop has a length known at compile time (and is
 /// unrolled into whole pairs of nodes).
 macro_rules! by_shape {
     ($self:ident . $f:ident ( $($arg:expr),* )) => {
         match ($self.cfg.centres_per_axis, $self.cfg.inputs) {
-            (2, 1) => $self.$f::<2, 2, 1>($($arg),*),
-            (2, 2) => $self.$f::<2, 2, 2>($($arg),*),
-            (2, _) => $self.$f::<2, 2, 3>($($arg),*),
-            (3, 1) => $self.$f::<3, 4, 1>($($arg),*),
-            (3, 2) => $self.$f::<3, 4, 2>($($arg),*),
-            (3, _) => $self.$f::<3, 4, 3>($($arg),*),
-            (4, 1) => $self.$f::<4, 4, 1>($($arg),*),
-            (4, 2) => $self.$f::<4, 4, 2>($($arg),*),
-            (4, _) => $self.$f::<4, 4, 3>($($arg),*),
-            (5, 1) => $self.$f::<5, 6, 1>($($arg),*),
-            (5, 2) => $self.$f::<5, 6, 2>($($arg),*),
-            (5, _) => $self.$f::<5, 6, 3>($($arg),*),
-            (6, 1) => $self.$f::<6, 6, 1>($($arg),*),
-            (6, 2) => $self.$f::<6, 6, 2>($($arg),*),
-            (6, _) => $self.$f::<6, 6, 3>($($arg),*),
-            (_, 1) => $self.$f::<7, 8, 1>($($arg),*),
-            (_, 2) => $self.$f::<7, 8, 2>($($arg),*),
-            (_, _) => $self.$f::<7, 8, 3>($($arg),*),
+            (2, 1) => $self.$f::<2, 2, 1, 1>($($arg),*),
+            (2, 2) => $self.$f::<2, 2, 2, 2>($($arg),*),
+            (2, _) => $self.$f::<2, 2, 3, 4>($($arg),*),
+            (3, 1) => $self.$f::<3, 4, 1, 1>($($arg),*),
+            (3, 2) => $self.$f::<3, 4, 2, 3>($($arg),*),
+            (3, _) => $self.$f::<3, 4, 3, 9>($($arg),*),
+            (4, 1) => $self.$f::<4, 4, 1, 1>($($arg),*),
+            (4, 2) => $self.$f::<4, 4, 2, 4>($($arg),*),
+            (4, _) => $self.$f::<4, 4, 3, 16>($($arg),*),
+            (5, 1) => $self.$f::<5, 6, 1, 1>($($arg),*),
+            (5, 2) => $self.$f::<5, 6, 2, 5>($($arg),*),
+            (5, _) => $self.$f::<5, 6, 3, 25>($($arg),*),
+            (6, 1) => $self.$f::<6, 6, 1, 1>($($arg),*),
+            (6, 2) => $self.$f::<6, 6, 2, 6>($($arg),*),
+            (6, _) => $self.$f::<6, 6, 3, 36>($($arg),*),
+            (_, 1) => $self.$f::<7, 8, 1, 1>($($arg),*),
+            (_, 2) => $self.$f::<7, 8, 2, 7>($($arg),*),
+            (_, _) => $self.$f::<7, 8, 3, 49>($($arg),*),
         }
     };
-}
-
-/// Rows m^{d−1} of a network of m = `M` centres per axis and d = `D` inputs (a constant
-/// wherever M and D are).
-#[inline(always)]
-const fn rows_of<const M: usize, const D: usize>() -> usize {
-    M.pow(D as u32 - 1)
 }
 
 /// D̂ = Σ_k q_k·(Σ_r p_r·Ŵ_rk) for the weights stored in rows of `S` (type doc): the column sums
@@ -220,23 +213,23 @@ impl RbfNetwork {
         self.weights = [0.0; MAX_ROWS * MAX_STRIDE];
     }
 
-    /// The row factors p (the first m^{d−1}, row by row) and the last axis' factors q (padded
-    /// to `S`) of a network of m = `M` centres per axis and d = `D` inputs, from each axis'
+    /// The row factors p (`R` = m^{d−1}, row by row) and the last axis' factors q (padded to
+    /// `S`) of a network of m = `M` centres per axis and d = `D` inputs, from each axis'
     /// exponentials `exps`.
     #[inline(always)]
-    fn factors_of<const M: usize, const S: usize, const D: usize>(
+    fn factors_of<const M: usize, const S: usize, const D: usize, const R: usize>(
         &self,
         exps: &[[f64; 2]; MAX_INPUTS],
-    ) -> ([f64; MAX_ROWS], [f64; S]) {
+    ) -> ([f64; R], [f64; S]) {
         let grid = &self.grid;
-        let mut rows = [0.0; MAX_ROWS];
+        let mut rows = [0.0; R];
         match D {
             1 => rows[0] = 1.0,
             2 => rows[..M].copy_from_slice(&grid.factors::<M, M>(exps[0])),
             _ => {
                 let first = grid.factors::<M, M>(exps[0]);
                 let second = grid.factors::<M, M>(exps[1]);
-                for (row, &gi) in rows[..M * M].chunks_exact_mut(M).zip(&first) {
+                for (row, &gi) in rows.chunks_exact_mut(M).zip(&first) {
                     for (p, &gj) in row.iter_mut().zip(&second) {
                         *p = gi * gj;
                     }
@@ -250,21 +243,36 @@ impl RbfNetwork {
     /// `S` and d = `D` inputs; each axis' exponentials are kept for `adapt`, two to a vector
     /// register.
     #[inline(always)]
-    fn factorise_and_output<const M: usize, const S: usize, const D: usize>(
+    fn factorise_and_output<const M: usize, const S: usize, const D: usize, const R: usize>(
         &mut self,
         lambda: &[f64],
     ) -> f64 {
         let Some(x) = lambda.first_chunk::<D>() else {
             return 0.0;
         };
-        let mut exps = [[1.0, 1.0]; MAX_INPUTS];
-        for (e, &xd) in exps.iter_mut().zip(x) {
-            *e = exp_lanes(self.grid.exponents(xd));
-        }
+        // every axis' exponentials in one call, so they share one range check
+        let g = &self.grid;
+        let exps = match *x.as_slice() {
+            [x0] => {
+                let [a, b] = g.exponents(x0);
+                let [e0, e1] = exp_lanes([a, b]);
+                [[e0, e1], [1.0, 1.0], [1.0, 1.0]]
+            }
+            [x0, x1] => {
+                let ([a, b], [c, d]) = (g.exponents(x0), g.exponents(x1));
+                let [e0, e1, e2, e3] = exp_lanes([a, b, c, d]);
+                [[e0, e1], [e2, e3], [1.0, 1.0]]
+            }
+            [x0, x1, x2, ..] => {
+                let ([a, b], [c, d], [e, f]) = (g.exponents(x0), g.exponents(x1), g.exponents(x2));
+                let [e0, e1, e2, e3, e4, e5] = exp_lanes([a, b, c, d, e, f]);
+                [[e0, e1], [e2, e3], [e4, e5]]
+            }
+            [] => return 0.0,
+        };
         self.axis_exps = exps;
-        let (rows, q) = self.factors_of::<M, S, D>(&exps);
-        let n = rows_of::<M, D>();
-        output_of::<S>(&self.weights[..n * S], &rows[..n], &q)
+        let (rows, q) = self.factors_of::<M, S, D, R>(&exps);
+        output_of::<S>(&self.weights[..R * S], &rows, &q)
     }
 
     /// Hidden-layer outputs h(λ) for the normalised input `lambda` (eq 14), node by node as in
@@ -275,10 +283,11 @@ impl RbfNetwork {
     }
 
     /// h at the last input for m = `M`, stored rows of `S`, d = `D` inputs.
-    fn activations<const M: usize, const S: usize, const D: usize>(&self) -> Vec<f64> {
-        let (rows, q) = self.factors_of::<M, S, D>(&self.axis_exps);
-        rows[..rows_of::<M, D>()]
-            .iter()
+    fn activations<const M: usize, const S: usize, const D: usize, const R: usize>(
+        &self,
+    ) -> Vec<f64> {
+        let (rows, q) = self.factors_of::<M, S, D, R>(&self.axis_exps);
+        rows.iter()
             .flat_map(|&p| q[..M].iter().map(move |&qk| p * qk))
             .collect()
     }
@@ -297,7 +306,11 @@ impl RbfNetwork {
 
     /// [`Self::adapt`] for m = `M` centres per axis stored in rows of `S`, d = `D` inputs.
     #[inline]
-    fn adapt_rows<const M: usize, const S: usize, const D: usize>(&mut self, e3: f64, dt_s: f64) {
+    fn adapt_rows<const M: usize, const S: usize, const D: usize, const R: usize>(
+        &mut self,
+        e3: f64,
+        dt_s: f64,
+    ) {
         if !e3.is_finite() {
             return;
         }
@@ -306,12 +319,8 @@ impl RbfNetwork {
         let decay = 1.0 - g * self.cfg.leakage_per_s;
         let drive = g * e3;
         let lim = self.cfg.weight_limit;
-        let (row_factors, q) = self.factors_of::<M, S, D>(&self.axis_exps);
-        let rows = rows_of::<M, D>();
-        for (w_row, &p) in self.weights[..rows * S]
-            .chunks_exact_mut(S)
-            .zip(&row_factors[..rows])
-        {
+        let (row_factors, q) = self.factors_of::<M, S, D, R>(&self.axis_exps);
+        for (w_row, &p) in self.weights[..R * S].chunks_exact_mut(S).zip(&row_factors) {
             let dp = drive * p;
             for (w, &qk) in w_row.iter_mut().zip(&q) {
                 let v = decay * *w + dp * qk;

@@ -72,10 +72,18 @@ pub fn exp(x: f64) -> f64 {
 /// two lanes at once in one vector register (the compensator's Gaussians need four).
 #[inline(always)]
 pub fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
     if !x.iter().all(|&v| in_range(v)) {
-        return x.map(exp);
+        for (o, &v) in out.iter_mut().zip(&x) {
+            *o = exp(v);
+        }
+        return out;
     }
-    x.map(exp_in_range)
+    // (a loop rather than `map`, which the compiler would not always inline)
+    for (o, &v) in out.iter_mut().zip(&x) {
+        *o = exp_in_range(v);
+    }
+    out
 }
 
 /// Whether x lies where [`exp_in_range`] holds, |x| < 708 (false for NaN).
