@@ -271,13 +271,13 @@ impl Controller for RocController {
         let robust = c.robust_gain_m_s3 * (e3 * self.inv_robust_boundary).clamp(-1.0, 1.0);
         // f_1 depends on the direction of the command through R1, R2; f_1 > 0 for both, so
         // the direction is that of the numerator. f_2, f_3 do not depend on it. Every term
-        // but D̂ is summed first: D̂ ends the step's longest chain of dependent operations.
+        // but D̂ is summed first, so that only two subtractions wait for the compensator.
         let known = dalpha2 - e2 - c.k3_per_s * e3 - robust - st.f2 * z[1] - st.f3 * z[2];
-        let (up, down) = (known - h_up - d_hat, known - h_down - d_hat);
-        let unsat = if up >= 0.0 {
-            up * inv_f1_up
+        let numerator_up = known - h_up - d_hat;
+        let unsat = if numerator_up >= 0.0 {
+            numerator_up * inv_f1_up
         } else {
-            down * inv_f1_down
+            (known - h_down - d_hat) * inv_f1_down
         };
         let u = if unsat.is_finite() {
             unsat.clamp(-c.command_limit_v, c.command_limit_v)
