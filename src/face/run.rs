@@ -1,6 +1,7 @@
 //! The face run loop. Each physics step:
 //! **sequence** (phase transitions from the measured strokes and pressures, with the face
-//! alignment's survey and correction moves when it is on; which supports are simulated) → **measure** (ram strokes through the seeded sensor) → **control** (PI or
+//! alignment's survey and correction moves when it is on; which supports are simulated) →
+//! **measure** (ram strokes through the seeded sensor) → **control** (PI or
 //! ROC on each moving ram; open-loop leg valves) → **actuate** (every cylinder's chambers over
 //! the step at the hydraulic sub-step; equal and opposite forces along its joint) →
 //! **integrate** (one rapier step) → **record** (every `log_every_steps`, to the observer).
@@ -221,7 +222,8 @@ enum Correction {
     None,
     /// A neighbour is making its correction move.
     Wait,
-    /// A correction move of the surveyed shortfall [m].
+    /// A correction move of `correction_gain` × the surveyed shortfall [m] (the base's or
+    /// the pan's, > 0 when short of its line).
     Move(f64),
 }
 
@@ -614,6 +616,22 @@ impl FaceSim {
         }
     }
 
+    /// At the end of a pull (`pan` false) or a push (`pan` true): starts the correction move
+    /// the alignment wants of support `i`, if any; true while the support is not done (a move
+    /// started, or waiting for a neighbour's).
+    fn align(&mut self, i: usize, t_s: f64, pan: bool) -> bool {
+        match self.alignment_correction(i, t_s, pan) {
+            Correction::None => false,
+            Correction::Wait => true,
+            Correction::Move(stroke_m) => {
+                // a pan short of its line: the ram extends that much; a base short of its
+                // line: the ram retracts that much
+                self.correct(i, if pan { stroke_m } else { -stroke_m }, t_s);
+                true
+            }
+        }
+    }
+
     /// A correction move of the ram by `stroke_m` [m], at the pull's speed or in the shortest
     /// correction time.
     fn correct(&mut self, i: usize, stroke_m: f64, t_s: f64) {
@@ -692,14 +710,8 @@ impl FaceSim {
                         .as_ref()
                         .map_or(t_s, |r| r.start_s + r.duration_s);
                     if t_s >= end + MOVE_SETTLE_S {
-                        match self.alignment_correction(i, t_s, false) {
-                            Correction::None => {}
-                            Correction::Wait => continue,
-                            Correction::Move(shortfall) => {
-                                // the base is short of its line: the ram retracts that much
-                                self.correct(i, -shortfall, t_s);
-                                continue;
-                            }
+                        if self.align(i, t_s, false) {
+                            continue;
                         }
                         self.cycles[i].reference = None;
                         let base_x = f64::from(
@@ -732,14 +744,8 @@ impl FaceSim {
                         && seq.front_idle(t_s)
                         && t_s >= front_end.max(correction_end) + MOVE_SETTLE_S
                     {
-                        match self.alignment_correction(i, t_s, true) {
-                            Correction::None => {}
-                            Correction::Wait => continue,
-                            Correction::Move(shortfall) => {
-                                // the pan is short of its line: the ram extends that much
-                                self.correct(i, shortfall, t_s);
-                                continue;
-                            }
+                        if self.align(i, t_s, true) {
+                            continue;
                         }
                         self.cycles[i].reference = None;
                         self.cycles[i].pushed_this_cycle = true;
