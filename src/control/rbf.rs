@@ -54,11 +54,11 @@ pub struct RbfConfig {
 ///
 /// The weights are stored row by row: a row holds the m nodes that share every coordinate but
 /// the last, so node (row r, centre k) has activation h = p_r·q_k with p_r the product of the
-/// row's factors on the other axes and q_k the last axis' factor. The network keeps p and q of
-/// the last input's two exponentials per axis instead of the m^d activations: D̂ =
-/// Σ_k q_k·(Σ_r p_r·Ŵ_rk), and the adaptation forms the factors again (a few products; the
-/// factors reloaded from memory in pairs, right after they were stored one by one, would stall
-/// store forwarding) and each h = p_r·q_k as it goes.
+/// row's factors on the other axes and q_k the last axis' factor. D̂ = Σ_k q_k·(Σ_r p_r·Ŵ_rk).
+/// Instead of the m^d activations the network keeps the last input's two exponentials per
+/// axis, and the adaptation forms p and q from them again (a few products; the factors
+/// reloaded from memory in pairs right after they were stored one by one would stall store
+/// forwarding), and each h = p_r·q_k as it goes.
 ///
 /// A row is stored padded to an even length s (m rounded up) with q_k = 0 and Ŵ_rk = 0 in the
 /// padding, so that both loops run over whole pairs of nodes (two to a vector register) with
@@ -68,7 +68,8 @@ pub struct RbfNetwork {
     cfg: RbfConfig,
     rows: usize,
     weights: [f64; MAX_ROWS * MAX_STRIDE],
-    /// [g_0, r] of each axis at the last input (see [`AxisGrid::factors`]).
+    /// [g_0, r] of each axis at the last input (see [`AxisGrid::factors`]); [1, 1] on axes
+    /// the network does not have.
     axis_exps: [[f64; 2]; MAX_INPUTS],
     grid: AxisGrid,
 }
@@ -118,8 +119,8 @@ impl AxisGrid {
 }
 
 /// Calls `$self.$f::<M, S, D, R>($args)` for the network's m = M centres per axis, S its
-/// padded row length, d = D inputs and R = m^{d−1} rows, so that every loop has a length known at compile time (and is
-/// unrolled into whole pairs of nodes).
+/// padded row length, d = D inputs and R = m^{d−1} rows, so that every loop has a length
+/// known at compile time (and is unrolled into whole pairs of nodes).
 macro_rules! by_shape {
     ($self:ident . $f:ident ( $($arg:expr),* )) => {
         match ($self.cfg.centres_per_axis, $self.cfg.inputs) {
@@ -247,28 +248,26 @@ impl RbfNetwork {
         &mut self,
         lambda: &[f64],
     ) -> f64 {
-        let Some(x) = lambda.first_chunk::<D>() else {
-            return 0.0;
-        };
         // every axis' exponentials in one call, so they share one range check
         let g = &self.grid;
-        let exps = match *x.as_slice() {
-            [x0] => {
+        let exps = match (D, lambda) {
+            (1, &[x0, ..]) => {
                 let [a, b] = g.exponents(x0);
                 let [e0, e1] = exp_lanes([a, b]);
                 [[e0, e1], [1.0, 1.0], [1.0, 1.0]]
             }
-            [x0, x1] => {
+            (2, &[x0, x1, ..]) => {
                 let ([a, b], [c, d]) = (g.exponents(x0), g.exponents(x1));
                 let [e0, e1, e2, e3] = exp_lanes([a, b, c, d]);
                 [[e0, e1], [e2, e3], [1.0, 1.0]]
             }
-            [x0, x1, x2, ..] => {
+            (_, &[x0, x1, x2, ..]) => {
                 let ([a, b], [c, d], [e, f]) = (g.exponents(x0), g.exponents(x1), g.exponents(x2));
                 let [e0, e1, e2, e3, e4, e5] = exp_lanes([a, b, c, d, e, f]);
                 [[e0, e1], [e2, e3], [e4, e5]]
             }
-            [] => return 0.0,
+            // fewer inputs than the network has
+            _ => return 0.0,
         };
         self.axis_exps = exps;
         let (rows, q) = self.factors_of::<M, S, D, R>(&exps);
@@ -292,8 +291,8 @@ impl RbfNetwork {
             .collect()
     }
 
-    /// D̂ = Ŵᵀ·h(λ) for the normalised input `lambda` (eqs 14, 15); the input is kept for
-    /// `adapt`.
+    /// D̂ = Ŵᵀ·h(λ) for the normalised input `lambda` (eqs 14, 15); the input's exponentials
+    /// are kept for `adapt`.
     pub fn evaluate(&mut self, lambda: &[f64]) -> f64 {
         by_shape!(self.factorise_and_output(lambda))
     }
