@@ -49,13 +49,14 @@ impl ChamberPressures {
 }
 
 /// Oil stiffness per chamber volume, (β/V1, β/V2) with V1 = V01 + A1·y, V2 = V02 − A2·y, at
-/// rod position `y_m` [m], in Pa/m³; one division serves both chambers
-/// (β/V1 = β·V2/(V1·V2), β/V2 = β·V1/(V1·V2)).
+/// rod position `y_m` [m], in Pa/m³ (two divisions side by side: the position reaches the
+/// pressures, and through them the next velocity, sooner than through one division by V1·V2).
 #[inline]
 fn stiffness_per_volume(p: &CylinderParams, y_m: f64) -> (f64, f64) {
-    let (v1, v2) = (p.cap_volume_m3(y_m), p.rod_volume_m3(y_m));
-    let beta_over = p.bulk_modulus_pa / (v1 * v2);
-    (beta_over * v2, beta_over * v1)
+    (
+        p.bulk_modulus_pa / p.cap_volume_m3(y_m),
+        p.bulk_modulus_pa / p.rod_volume_m3(y_m),
+    )
 }
 
 /// Rates of change of the chamber pressures, eq 3 (modelling errors Δ1 = Δ2 = 0):
@@ -181,8 +182,7 @@ pub fn substep_valve_and_chambers(
         p.return_pressure_pa,
         step.laminar,
     );
-    // two divisions side by side rather than one through V1·V2: the position reaches the
-    // pressures, and through them the next velocity, a multiply and a product sooner
+    // (h·β)/V_i as in `stiffness_per_volume`, with h·β taken once per interval
     let c1 = step.dt_bulk_modulus_pa_s / p.cap_volume_m3(y_m);
     let c2 = step.dt_bulk_modulus_pa_s / p.rod_volume_m3(y_m);
     let k = p.valve_gain_m3_per_s_v_sqrt_pa * u_v;
