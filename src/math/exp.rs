@@ -11,6 +11,7 @@
 //! and a low part. The relative error is a few units in the last place; outside |x| < 708
 //! (overflow, subnormal results) and for NaN it defers to the library.
 
+use super::ROUND_TO_INTEGER as ROUNDING;
 use std::f64::consts::LN_2;
 
 /// Table cells per octave.
@@ -50,8 +51,6 @@ const CELLS_PER_LN2: f64 = CELLS as f64 / LN_2;
 const LN2_HI_CELL: f64 = 6.931_471_803_691_238e-1 / CELLS as f64;
 /// ln2/256 − LN2_HI_CELL.
 const LN2_LO_CELL: f64 = 1.908_214_929_270_587_7e-10 / CELLS as f64;
-/// 1.5·2⁵²: adding it rounds to an integer held in the low mantissa bits.
-const ROUNDING: f64 = 6_755_399_441_055_744.0;
 
 /// Bit pattern of [`ROUNDING`]: subtracted from the bits of x·256/ln2 + ROUNDING, it leaves k.
 const ROUNDING_BITS: i64 = ROUNDING.to_bits() as i64;

@@ -9,6 +9,8 @@
 //! The result is within 1–2 units in the last place of the library's; for |x| ≥ 2¹⁹·π/2 (and
 //! NaN, ±∞) it defers to the library.
 
+use super::ROUND_TO_INTEGER as ROUNDING;
+
 /// 2/π.
 const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// π/2, first 33 bits.
@@ -17,8 +19,6 @@ const PIO2_1: f64 = 1.5707963267341256;
 const PIO2_2: f64 = 6.077100506303966e-11;
 /// π/2 − PIO2_1 − PIO2_2.
 const PIO2_3: f64 = 2.0222662487959506e-21;
-/// 1.5·2⁵²: adding it rounds to an integer held in the low mantissa bits.
-const ROUNDING: f64 = 6_755_399_441_055_744.0;
 /// Largest |x| reduced here: 2¹⁹·π/2.
 const LIMIT: f64 = 823_549.664_582_643_5;
 
