@@ -20,6 +20,19 @@
 //! Every reply is delayed by the configured latency; faults ([`super::fault`]) drop or delay
 //! replies, freeze a sensor or disconnect. The server binds where it is told (loopback by
 //! default on the command line).
+//!
+//! One writer at a time, as a DAQ gateway takes one: the first connection that sends a write
+//! request (function 0x05, 0x06, 0x0F, 0x10, 0x16 or 0x17) becomes the writer and stays the
+//! writer until its connection closes. While it is open, another connection's write requests
+//! are refused with exception 0x06 (server device busy: the client may retry once the writer
+//! has gone) and change nothing; its reads are served. One kind of write is never refused: a
+//! request that only drives outputs to their safe state — whole valve registers written with
+//! the counts of 0 V, the enable coil written off — because a device must never refuse a
+//! stop, and because a client that lost its connection reconnects to disarm before the
+//! emulator may have noticed the old connection close (a delayed reply holds it open). Such
+//! a write does not make its connection the writer. Claims, releases and refusals are logged
+//! (`log`: a connection's first refusal at WARN, the rest at TRACE) and show in
+//! [`EmulatorSnapshot`].
 
 use super::fault::{Fault, FaultKind};
 use super::map::{ChannelMap, Register, Table};
@@ -28,7 +41,7 @@ use crate::scenario::Scenario;
 use std::future::Future;
 use std::net::SocketAddr;
 use std::pin::Pin;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 use tokio_modbus::{ExceptionCode, Request, Response, SlaveRequest};
@@ -101,6 +114,19 @@ pub struct EmulatorSnapshot {
     pub requests: u64,
     /// The listener was closed by a disconnect fault.
     pub disconnected: bool,
+    /// The peer address of the connection that holds the writes (see the module doc).
+    pub writer: Option<SocketAddr>,
+    /// Write requests refused because another connection is the writer.
+    pub refused_writes: u64,
+}
+
+/// One client connection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Connection {
+    /// Unique for the emulator's lifetime.
+    id: u64,
+    /// Its peer address.
+    peer: SocketAddr,
 }
 
 struct Bank {
@@ -147,6 +173,21 @@ struct State {
     requests: u64,
     disconnect: bool,
     disconnected: bool,
+    writer: Option<Connection>,
+    refused_writes: u64,
+}
+
+/// The requests that change the device's outputs.
+fn is_write(req: &Request<'_>) -> bool {
+    matches!(
+        req,
+        Request::WriteSingleCoil(..)
+            | Request::WriteMultipleCoils(..)
+            | Request::WriteSingleRegister(..)
+            | Request::WriteMultipleRegisters(..)
+            | Request::MaskWriteRegister(..)
+            | Request::ReadWriteMultipleRegisters(..)
+    )
 }
 
 impl State {
@@ -269,8 +310,87 @@ impl State {
             && u32::from(r.address) < u32::from(addr) + u32::from(cnt)
     }
 
-    fn handle(&mut self, req: Request<'static>) -> Result<Response, ExceptionCode> {
+    /// True when `req` only drives outputs to their safe state: the enable coil off, or whole
+    /// valve registers (starting at a valve's first register) set to the counts of 0 V.
+    fn only_safe_outputs(&self, req: &Request<'_>) -> bool {
+        let enable_off = |addr: u16, coils: &[bool]| {
+            self.map
+                .enable
+                .is_some_and(|b| b.address == addr && coils.len() == 1 && !coils[0])
+        };
+        match req {
+            Request::WriteSingleCoil(addr, on) => enable_off(*addr, &[*on]),
+            Request::WriteMultipleCoils(addr, coils) => enable_off(*addr, coils),
+            Request::WriteSingleRegister(addr, w) => self.writes_zero_volts(*addr, &[*w]),
+            Request::WriteMultipleRegisters(addr, words) => self.writes_zero_volts(*addr, words),
+            _ => false,
+        }
+    }
+
+    fn writes_zero_volts(&self, addr: u16, words: &[u16]) -> bool {
+        let order = self.map.word_order;
+        let mut at = 0;
+        while at < words.len() {
+            let reg = usize::from(addr) + at;
+            let Some(v) = self
+                .map
+                .valves
+                .iter()
+                .find(|v| usize::from(v.channel.register.address) == reg)
+            else {
+                return false;
+            };
+            let width = usize::from(v.channel.register.value_type.width());
+            let zero = v.channel.encode_si(0.0, order);
+            if words.get(at..at + width) != Some(&zero[..width]) {
+                return false;
+            }
+            at += width;
+        }
+        !words.is_empty()
+    }
+
+    /// The one-writer rule (see the module doc): `Err` refuses `req` from `from`.
+    fn admit(&mut self, req: &Request<'_>, from: &Service) -> Result<(), ExceptionCode> {
+        if !is_write(req) {
+            return Ok(());
+        }
+        let me = from.connection;
+        match self.writer {
+            None => {
+                log::info!("rig emulator: {} is the writer", me.peer);
+                self.writer = Some(me);
+                Ok(())
+            }
+            Some(w) if w.id == me.id => Ok(()),
+            Some(w) if self.only_safe_outputs(req) => {
+                log::info!(
+                    "rig emulator: safe-state write from {} accepted while {} is the writer",
+                    me.peer,
+                    w.peer
+                );
+                Ok(())
+            }
+            Some(w) => {
+                self.refused_writes += 1;
+                if from.refused.fetch_add(1, Ordering::Relaxed) == 0 {
+                    log::warn!(
+                        "rig emulator: write from {} refused (server device busy): {} is the \
+                         writer",
+                        me.peer,
+                        w.peer
+                    );
+                } else {
+                    log::trace!("rig emulator: write from {} refused", me.peer);
+                }
+                Err(ExceptionCode::ServerDeviceBusy)
+            }
+        }
+    }
+
+    fn handle(&mut self, req: Request<'static>, from: &Service) -> Result<Response, ExceptionCode> {
         self.requests += 1;
+        self.admit(&req, from)?;
         let span = |addr: u16, cnt: u16| -> Result<std::ops::Range<usize>, ExceptionCode> {
             let end = usize::from(addr) + usize::from(cnt);
             if cnt == 0 || end > 65_536 {
@@ -347,6 +467,7 @@ impl State {
 struct Shared {
     state: Mutex<State>,
     stop: AtomicBool,
+    connections: AtomicU64,
 }
 
 impl Shared {
@@ -359,10 +480,27 @@ impl Shared {
 
 type Reply = Pin<Box<dyn Future<Output = Result<Option<Response>, ExceptionCode>> + Send>>;
 
+/// One connection's server side; dropped when the connection closes.
 struct Service {
     shared: Arc<Shared>,
     unit_id: u8,
     latency_s: f64,
+    connection: Connection,
+    /// Its writes refused so far.
+    refused: AtomicU64,
+}
+
+impl Drop for Service {
+    fn drop(&mut self) {
+        let mut s = self.shared.lock();
+        if s.writer.is_some_and(|w| w.id == self.connection.id) {
+            s.writer = None;
+            log::info!(
+                "rig emulator: writer {} disconnected; the next to write becomes the writer",
+                self.connection.peer
+            );
+        }
+    }
 }
 
 impl tokio_modbus::server::Service for Service {
@@ -382,7 +520,7 @@ impl tokio_modbus::server::Service for Service {
                     s.requests += 1;
                     return Box::pin(std::future::ready(Ok(None)));
                 }
-                Some(d) => (d + self.latency_s, s.handle(req.request)),
+                Some(d) => (d + self.latency_s, s.handle(req.request, self)),
             }
         };
         let result = result.map(Some);
@@ -469,12 +607,15 @@ impl Emulator {
             requests: 0,
             disconnect: false,
             disconnected: false,
+            writer: None,
+            refused_writes: 0,
             map: cfg.map.clone(),
         };
         state.publish();
         let shared = Arc::new(Shared {
             state: Mutex::new(state),
             stop: AtomicBool::new(false),
+            connections: AtomicU64::new(0),
         });
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
@@ -524,6 +665,8 @@ impl Emulator {
                 .collect(),
             requests: s.requests,
             disconnected: s.disconnected,
+            writer: s.writer.map(|w| w.peer),
+            refused_writes: s.refused_writes,
         }
     }
 
@@ -582,11 +725,14 @@ async fn serve(listener: std::net::TcpListener, shared: Arc<Shared>, unit_id: u8
     };
     let server = tokio_modbus::server::tcp::Server::new(listener);
     let sh = shared.clone();
-    let new_service = move |_addr: SocketAddr| {
+    let new_service = move |peer: SocketAddr| {
+        let id = sh.connections.fetch_add(1, Ordering::Relaxed);
         Ok(Some(Service {
             shared: sh.clone(),
             unit_id,
             latency_s,
+            connection: Connection { id, peer },
+            refused: AtomicU64::new(0),
         }))
     };
     let on_connected = |stream: tokio::net::TcpStream, addr| {
