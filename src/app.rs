@@ -234,10 +234,13 @@ fn loop_and_write(
         recording_log::log_recording(logger, &outcome.recording, &s.name)?;
     }
     output::write_run(out, &outcome.recording, &m)?;
-    if let Some((k, t, reason)) = outcome.trip {
+    if let Some(trip) = outcome.trip {
         return Err(AppError::Stopped(format!(
-            "{} stopped at sample {k} (t = {t:.3} s): {reason}; results up to there are in {}",
+            "{} stopped at sample {} (t = {:.3} s): {}; results up to there are in {}",
             backend.describe(),
+            trip.sample,
+            trip.t_s,
+            trip.reason,
             out.display()
         )));
     }

@@ -3,10 +3,12 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use facetwin::backend::app as rig;
+use facetwin::backend::modbus::fault::MAX_REPLY_DELAY_S;
 use facetwin::backend::modbus::Fault;
+use facetwin::face::config::MAX_SUPPORTS;
 use facetwin::recording_log::LogTarget;
 use facetwin::render::{self, CameraSpec, DemoFace, SUPPORT_PITCH_M};
-use facetwin::scenario::ControllerKind;
+use facetwin::scenario::{ControllerKind, MAX_DURATION_S};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -92,18 +94,19 @@ enum Command {
         /// Step the plant once per client cycle instead of on the clock.
         #[arg(long)]
         lockstep: bool,
-        /// Uniform sensor noise amplitude [m] (0 = none), instead of the scenario's.
-        #[arg(long)]
+        /// Uniform sensor noise amplitude [m] (0 = none, at most 0.01), instead of the
+        /// scenario's.
+        #[arg(long, value_parser = parse_noise_m)]
         noise_m: Option<f64>,
-        /// Extra delay of every reply [ms].
-        #[arg(long, default_value_t = 0.0)]
+        /// Extra delay of every reply [ms] (0 to 5000).
+        #[arg(long, default_value_t = 0.0, value_parser = parse_latency_ms)]
         latency_ms: f64,
         /// Fault to inject: drop@T[:D], delay@T:X[:D], freeze@T:CYLINDER, disconnect@T
         /// (times in seconds of plant time). Repeatable.
         #[arg(long = "fault")]
         faults: Vec<Fault>,
-        /// Stop after this many seconds (default: at Ctrl-C).
-        #[arg(long)]
+        /// Stop after this many seconds (default: at Ctrl-C; at most a day).
+        #[arg(long, value_parser = parse_run_s)]
         duration_s: Option<f64>,
         /// Serve the rapier twin of this face scenario (default face-30.toml) instead of the
         /// standalone plant: the rams of lowered supports are the rig's cylinders.
@@ -130,8 +133,8 @@ enum Command {
         /// Use this controller instead of the scenario's.
         #[arg(long, value_enum)]
         controller: Option<ControllerArg>,
-        /// Run length [s] instead of the scenario's.
-        #[arg(long)]
+        /// Run length [s] instead of the scenario's (at most a day).
+        #[arg(long, value_parser = parse_run_s)]
         duration_s: Option<f64>,
         /// Output folder.
         #[arg(long, default_value = "out/rig")]
@@ -141,16 +144,16 @@ enum Command {
     Snapshot {
         /// Face scenario to simulate up to --at (default: a synthetic demo face).
         scenario: Option<PathBuf>,
-        /// Draw a synthetic face of this many supports.
-        #[arg(long, default_value_t = 30)]
+        /// Draw a synthetic face of this many supports (1 to 300).
+        #[arg(long, default_value_t = 30, value_parser = parse_supports)]
         demo_supports: usize,
-        /// Simulated time of the frame, s.
-        #[arg(long, default_value_t = 0.0)]
+        /// Simulated time of the frame, s (0 to a day).
+        #[arg(long, default_value_t = 0.0, value_parser = parse_time_s)]
         at: f64,
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,
-        /// Image size, WIDTHxHEIGHT px.
+        /// Image size, WIDTHxHEIGHT px (1 to 8192 a side).
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
         /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: an overview.
@@ -161,13 +164,13 @@ enum Command {
     View {
         /// Face scenario to simulate in the window (default: a synthetic demo face).
         scenario: Option<PathBuf>,
-        /// Draw a synthetic face of this many supports.
-        #[arg(long, default_value_t = 30)]
+        /// Draw a synthetic face of this many supports (1 to 300).
+        #[arg(long, default_value_t = 30, value_parser = parse_supports)]
         demo_supports: usize,
         /// Scripted input, one step per frame (see the renderer's script format).
         #[arg(long)]
         script: Option<PathBuf>,
-        /// Window size, WIDTHxHEIGHT logical px.
+        /// Window size, WIDTHxHEIGHT logical px (1 to 8192 a side).
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
         /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: an overview.
@@ -176,8 +179,8 @@ enum Command {
         /// Where the headless fallback writes its picture.
         #[arg(long, default_value = "out/view.png")]
         headless_out: PathBuf,
-        /// At most this many MSAA samples (default: 4 where supported).
-        #[arg(long)]
+        /// At most this many MSAA samples, 1 to 16 (default: 4 where supported).
+        #[arg(long, value_parser = parse_msaa)]
         msaa: Option<u32>,
     },
     /// Benchmarks.
@@ -206,8 +209,8 @@ enum StudyWhat {
         /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
-        /// Worker threads (default: every core).
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads, up to 1024 (default 0: every core).
+        #[arg(long, default_value_t = 0, value_parser = parse_jobs)]
         jobs: usize,
         /// No progress bar.
         #[arg(long)]
@@ -249,8 +252,8 @@ enum StudyWhat {
 enum BenchWhat {
     /// The engine-neutral benchmark face of bench/SCENE.md (boxes and joints, no URDF).
     Face {
-        /// Number of supports.
-        #[arg(long, default_value_t = 10)]
+        /// Number of supports (1 to 300).
+        #[arg(long, default_value_t = 10, value_parser = parse_supports)]
         supports: usize,
         /// free (chained pans) or held (pans welded to the world).
         #[arg(long, default_value = "held")]
@@ -258,8 +261,8 @@ enum BenchWhat {
         /// hyd (cylinder + PI) or const (−3 kN).
         #[arg(long, default_value = "hyd")]
         mode: String,
-        /// Simulated seconds (default 7 for hyd, 2 for const).
-        #[arg(long)]
+        /// Simulated seconds (default 7 for hyd, 2 for const; at most a day).
+        #[arg(long, value_parser = parse_run_s)]
         seconds: Option<f64>,
         /// Folder with friction_N{N}.txt (default: assets/bench).
         #[arg(long)]
@@ -271,11 +274,11 @@ enum BenchWhat {
     /// The face twin's cost against the length of the face: the default face scenario built
     /// with each N supports and stepped for the same simulated time (build timed apart).
     FaceScaling {
-        /// Face lengths, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "30,300")]
+        /// Face lengths, comma-separated (each 1 to 300).
+        #[arg(long, value_delimiter = ',', default_value = "30,300", value_parser = parse_supports)]
         supports: Vec<usize>,
-        /// Simulated seconds per face.
-        #[arg(long, default_value_t = 30.0)]
+        /// Simulated seconds per face (at most a day).
+        #[arg(long, default_value_t = 30.0, value_parser = parse_run_s)]
         seconds: f64,
         /// Face scenario to start from (default: the shipped face-30.toml).
         #[arg(long)]
@@ -293,32 +296,44 @@ enum BenchWhat {
         /// Scenario for the controllers and the emulated plant.
         #[arg(long, default_value = "assets/scenarios/paper-rig.toml")]
         scenario: PathBuf,
-        /// How long to run [s].
-        #[arg(long, default_value_t = 10.0)]
+        /// How long to run [s] (at most a day).
+        #[arg(long, default_value_t = 10.0, value_parser = parse_run_s)]
         duration_s: f64,
     },
     /// Offscreen frame times of the renderer on a synthetic face (or a face scenario's twin).
     Render {
-        /// Supports on the face.
-        #[arg(long, default_value_t = 150)]
+        /// Supports on the face (1 to 300).
+        #[arg(long, default_value_t = 150, value_parser = parse_supports)]
         supports: usize,
         /// Time the twin of this face scenario instead (with `supports` overriding its count):
         /// each frame steps the simulation by 1/60 s and draws it.
         #[arg(long)]
         scenario: Option<PathBuf>,
-        /// Frames timed.
-        #[arg(long, default_value_t = 120)]
+        /// Frames timed (1 to 100000).
+        #[arg(long, default_value_t = 120, value_parser = parse_frames)]
         frames: usize,
         /// Frame size, WIDTHxHEIGHT px.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
-        /// At most this many MSAA samples (default: 4 where supported).
-        #[arg(long)]
+        /// At most this many MSAA samples, 1 to 16 (default: 4 where supported).
+        #[arg(long, value_parser = parse_msaa)]
         msaa: Option<u32>,
     },
 }
 
-/// Parses `WIDTHxHEIGHT`.
+/// Longest side of an image or window [px]: the 2-D texture size every wgpu adapter supports
+/// (an 8192² frame with 4× MSAA is already ≈ 1 GiB of render targets).
+const MAX_IMAGE_SIDE_PX: u32 = 8192;
+/// Most MSAA samples (no adapter offers more than 16).
+const MAX_MSAA_SAMPLES: u32 = 16;
+/// Most worker threads of `study run --jobs`.
+const MAX_JOBS: usize = 1024;
+/// Most frames `bench render` times.
+const MAX_FRAMES: usize = 100_000;
+/// Largest emulated sensor noise amplitude [m] (the shipped sensors are ±50 µm).
+const MAX_NOISE_M: f64 = 0.01;
+
+/// Parses `WIDTHxHEIGHT`, each side 1 to [`MAX_IMAGE_SIDE_PX`].
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
@@ -327,10 +342,78 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
         v.trim()
             .parse::<u32>()
             .ok()
-            .filter(|&n| n > 0)
-            .ok_or_else(|| format!("size '{s}': '{v}' is not a positive integer"))
+            .filter(|n| (1..=MAX_IMAGE_SIDE_PX).contains(n))
+            .ok_or_else(|| {
+                format!(
+                    "size '{s}': '{v}' is not a whole number of px from 1 to {MAX_IMAGE_SIDE_PX}"
+                )
+            })
     };
     Ok((parse(w)?, parse(h)?))
+}
+
+/// A number from `lo` to `hi` (`open_lo`: above `lo`); `unit` for the message.
+fn number_in(s: &str, lo: f64, open_lo: bool, hi: f64, unit: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    let low_ok = if open_lo { v > lo } else { v >= lo };
+    if v.is_finite() && low_ok && v <= hi {
+        Ok(v)
+    } else {
+        let bracket = if open_lo { '(' } else { '[' };
+        Err(format!("must be in {bracket}{lo}, {hi}] {unit} (got {s})"))
+    }
+}
+
+/// A whole number from `lo` to `hi`.
+fn count_in(s: &str, lo: usize, hi: usize) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|n| (lo..=hi).contains(n))
+        .ok_or_else(|| format!("must be a whole number from {lo} to {hi} (got {s})"))
+}
+
+/// A run length [s], above 0 and at most [`MAX_DURATION_S`].
+fn parse_run_s(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, true, MAX_DURATION_S, "s")
+}
+
+/// A simulated time [s] from 0 to [`MAX_DURATION_S`].
+fn parse_time_s(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, false, MAX_DURATION_S, "s")
+}
+
+/// A reply latency [ms] from 0 to [`MAX_REPLY_DELAY_S`].
+fn parse_latency_ms(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, false, MAX_REPLY_DELAY_S * 1e3, "ms")
+}
+
+/// A noise amplitude [m] from 0 to [`MAX_NOISE_M`].
+fn parse_noise_m(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, false, MAX_NOISE_M, "m")
+}
+
+/// A number of supports, 1 to [`MAX_SUPPORTS`].
+fn parse_supports(s: &str) -> Result<usize, String> {
+    count_in(s, 1, MAX_SUPPORTS)
+}
+
+/// Worker threads: 0 (every core) to [`MAX_JOBS`].
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    count_in(s, 0, MAX_JOBS)
+}
+
+/// Frames to time: 1 to [`MAX_FRAMES`].
+fn parse_frames(s: &str) -> Result<usize, String> {
+    count_in(s, 1, MAX_FRAMES)
+}
+
+/// MSAA samples: 1 to [`MAX_MSAA_SAMPLES`].
+fn parse_msaa(s: &str) -> Result<u32, String> {
+    count_in(s, 1, MAX_MSAA_SAMPLES as usize).map(|n| n as u32)
 }
 
 /// The error and its causes, each cause left out when the message before already says it.

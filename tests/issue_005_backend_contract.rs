@@ -29,7 +29,12 @@ fn cfg(n: usize) -> WatchdogConfig {
         pressure_max_pa: vec![Some(6.0e6); n],
         stale_cycles: 3,
         frozen_cycles: 4,
+        frozen_cycles_unmeasured: 4,
         frozen_min_command_v: 0.5,
+        frozen_band_m: vec![10e-6; n],
+        stall_pressure_pa: vec![Some(4.8e6); n],
+        max_overruns: 10,
+        max_start_offset_m: 0.002,
     }
 }
 
@@ -153,7 +158,8 @@ fn watchdog_tells_stale_from_frozen() {
     assert_eq!(trips[..3], [None, None, None]);
     assert_eq!(trips[3], Some(TripReason::Stale { cycles: 3 }));
 
-    // Frozen: new conversions, same value, driven valve; not tripped while the valve rests.
+    // Frozen: new conversions, same value, driven valve (no pressures: the unmeasured window,
+    // 4 conversions after the one that opens it); not tripped while the valve rests.
     let mut w = Watchdog::new(cfg(1), None);
     let mut r = readings(&[0.1]);
     for k in 0..10u32 {
@@ -168,15 +174,19 @@ fn watchdog_tells_stale_from_frozen() {
             break;
         }
     }
-    assert_eq!(
-        first,
-        Some((
-            13,
-            TripReason::Frozen {
-                cylinder: 1,
-                cycles: 4
-            }
-        ))
+    assert!(
+        matches!(
+            first,
+            Some((
+                14,
+                TripReason::Frozen {
+                    cylinder: 1,
+                    cycles: 4,
+                    ..
+                }
+            ))
+        ),
+        "{first:?}"
     );
 }
 
@@ -205,7 +215,9 @@ fn stroke_limit_trip_stops_the_plant_with_the_log_up_to_the_fault() {
         Some(&mut w),
         &mut NoSink,
     );
-    let (k, _, reason) = out.trip.expect("must trip");
+    let sim::Trip {
+        sample: k, reason, ..
+    } = out.trip.expect("must trip");
     assert!(
         matches!(reason, TripReason::StrokeLimit { .. }),
         "{reason:?}"

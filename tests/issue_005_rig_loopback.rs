@@ -123,63 +123,66 @@ fn free_running_modbus_run_stays_within_one_cycle_of_latency_of_the_in_process_r
     let mut late = s.clone();
     late.computation_delay_samples = 1;
     let delayed = in_process_reference(&m, &late);
-    // A real-time run on a shared machine can be hit by a scheduling stall of tens of
-    // milliseconds (several cycles of latency at once); such a run says nothing about the
-    // backend. Up to three runs are made and the first inside the bounds counts.
-    let mut attempt = 0;
-    let (run, d_max, d_rms, one_rms, two_max) = loop {
-        attempt += 1;
-        let emu = emulator(&m, &s, Clocking::FreeRunning, Vec::new());
-        let run = drive_rig(&m, &s, emu.addr(), true, None).expect("connects");
-        emu.stop();
-        if run.outcome.trip.is_some() && attempt < 3 {
-            println!(
-                "attempt {attempt} tripped ({:?}); running again",
-                run.outcome.trip
-            );
-            continue;
-        }
-        assert!(
-            run.outcome.trip.is_none(),
-            "unexpected trip: {:?}",
-            run.outcome.trip
-        );
-        assert_eq!(run.outcome.recording.len(), undelayed.len());
-        assert_eq!(run.timing.cycles.len(), run.outcome.recording.len());
-        let mut later = s.clone();
-        later.computation_delay_samples = 2;
-        let two = in_process_reference(&m, &later);
-        let rec = &run.outcome.recording;
-        let (d_max, d_rms) = (max_diff_m(rec, &undelayed), rms_diff_m(rec, &undelayed));
-        let (one_max, one_rms) = (
-            max_diff_m(&delayed, &undelayed),
-            rms_diff_m(&delayed, &undelayed),
-        );
-        let two_max = max_diff_m(&two, &undelayed);
-        println!(
-            "free-running vs in-process (d = 0): max |Δy| = {:.1} µm, rms {:.1} µm\n\
-         one cycle of latency (d = 1):        max {:.1} µm, rms {:.1} µm\n\
-         two cycles (d = 2):                  max {:.1} µm\n{}",
-            d_max * 1e6,
-            d_rms * 1e6,
-            one_max * 1e6,
-            one_rms * 1e6,
-            two_max * 1e6,
-            app::TimingReport::of(&run.timing).to_text()
-        );
-        let within = d_rms <= one_rms + 0.2e-3 && d_max <= two_max + 0.5e-3;
-        if within || attempt == 3 {
-            break (run, d_max, d_rms, one_rms, two_max);
-        }
-        println!("attempt {attempt} outside the bounds; running again");
+    // One run, no retries. A scheduling stall on a shared machine makes the loop skip
+    // periods (it never runs them late back-to-back): the bound then is that of the latency
+    // the run really had, one cycle plus the longest stall, read off its own timing log.
+    let emu = emulator(&m, &s, Clocking::FreeRunning, Vec::new());
+    let run = drive_rig(&m, &s, emu.addr(), true, None).expect("connects");
+    emu.stop();
+    assert!(
+        run.outcome.trip.is_none(),
+        "unexpected trip: {:?}",
+        run.outcome.trip
+    );
+    let rec = &run.outcome.recording;
+    assert_eq!(
+        rec.len() + run.outcome.skipped_samples,
+        undelayed.len(),
+        "every sample run or skipped"
+    );
+    assert_eq!(run.timing.cycles.len(), rec.len());
+    let stall = run
+        .timing
+        .cycles
+        .iter()
+        .map(|c| c.skipped)
+        .max()
+        .unwrap_or(0);
+    let delayed_by = |d: usize| {
+        let mut late = s.clone();
+        late.computation_delay_samples = d;
+        in_process_reference(&m, &late)
     };
+    let (lat, lat2) = if stall == 0 {
+        (delayed, delayed_by(2))
+    } else {
+        (delayed_by(1 + stall), delayed_by(2 + stall))
+    };
+    let (d_max, d_rms) = (max_diff_m(rec, &undelayed), rms_diff_m(rec, &undelayed));
+    let (one_max, one_rms) = (max_diff_m(&lat, &undelayed), rms_diff_m(&lat, &undelayed));
+    let two_max = max_diff_m(&lat2, &undelayed);
+    println!(
+        "free-running vs in-process (d = 0): max |Δy| = {:.1} µm, rms {:.1} µm\n\
+         {} cycle(s) of latency:        max {:.1} µm, rms {:.1} µm\n\
+         {} cycles:                  max {:.1} µm\n{}",
+        d_max * 1e6,
+        d_rms * 1e6,
+        1 + stall,
+        one_max * 1e6,
+        one_rms * 1e6,
+        2 + stall,
+        two_max * 1e6,
+        app::TimingReport::of(&run.timing).to_text()
+    );
     assert!(
         d_rms <= one_rms + 0.2e-3,
-        "rms |Δy| = {d_rms} m > one cycle's {one_rms} m + 0.2 mm"
+        "rms |Δy| = {d_rms} m > {} cycle(s)' {one_rms} m + 0.2 mm",
+        1 + stall
     );
     assert!(
         d_max <= two_max + 0.5e-3,
-        "max |Δy| = {d_max} m > two cycles' {two_max} m + 0.5 mm"
+        "max |Δy| = {d_max} m > {} cycles' {two_max} m + 0.5 mm",
+        2 + stall
     );
     for i in 0..2 {
         assert!((final_position_m(&run.outcome.recording, i) - 0.25).abs() < 1e-3);
@@ -218,7 +221,11 @@ fn run_with_fault(spec: &str, clocking: Clocking) -> FaultRun {
     emu.stop();
     let out = tempfile::tempdir().expect("tempdir");
     write_rig_logs(out.path(), &run, &s, true).expect("logs written");
-    let (k, at_s, trip) = run
+    let facetwin::sim::Trip {
+        sample: k,
+        t_s: at_s,
+        reason: trip,
+    } = run
         .outcome
         .trip
         .clone()
@@ -325,10 +332,19 @@ fn estop_and_interrupt_trip_with_the_valves_safe() {
     };
     let out = drive_rig_with(&m, &s, emu.addr(), true, None, &mut clock).expect("connects");
     assert!(
-        matches!(out.trip, Some((0, _, TripReason::EStop))),
+        matches!(
+            out.trip,
+            Some(facetwin::sim::Trip {
+                sample: 0,
+                reason: TripReason::EStop,
+                ..
+            })
+        ),
         "{:?}",
         out.trip
     );
+    // Tripped before arming: never armed, nothing written.
+    assert!(!out.armed);
     let snap = emu.snapshot();
     assert!(snap.valve_registers_v.iter().all(|&u| u == 0.0) && !snap.enabled);
     emu.stop();
@@ -340,7 +356,14 @@ fn estop_and_interrupt_trip_with_the_valves_safe() {
     };
     let out = drive_rig_with(&m, &s, emu.addr(), true, Some(flag), &mut clock).expect("connects");
     assert!(
-        matches!(out.trip, Some((0, _, TripReason::Interrupted))),
+        matches!(
+            out.trip,
+            Some(facetwin::sim::Trip {
+                sample: 0,
+                reason: TripReason::Interrupted,
+                ..
+            })
+        ),
         "{:?}",
         out.trip
     );
@@ -360,7 +383,8 @@ fn unarmed_run_reads_but_never_writes() {
     assert!(run.outcome.trip.is_none(), "{:?}", run.outcome.trip);
     assert_eq!(run.outcome.recording.len(), 101);
     assert!(!snap.enabled);
-    // Only the final disarm wrote the valves (0 V); the rods never moved.
+    assert!(!run.outcome.armed);
+    // Nothing wrote the valves (not even 0 V at the end); the rods never moved.
     assert!(snap.valve_registers_v.iter().all(|&u| u == 0.0));
     for p in &snap.positions_m {
         // Closed valves: only oil compliance and leakage let the load move the rod.

@@ -7,7 +7,7 @@ use super::modbus::{
     ChannelMap, Clocking, DaqModel, Emulator, EmulatorConfig, Fault, MapError, ModbusBackend,
 };
 use super::watchdog::{TripReason, Watchdog};
-use super::{Backend, BackendError, Pacer, PlantBackend, SimulatedClock, TwinBackend};
+use super::{BackendError, Pacer, PlantBackend, SimulatedClock, TwinBackend};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::scenario::{ControllerKind, NoiseKind, Scenario, ScenarioError};
@@ -52,14 +52,16 @@ pub enum RigError {
     #[error(transparent)]
     Output(#[from] OutputError),
     /// The watchdog stopped the run; the logs up to the fault are written.
-    #[error("watchdog tripped at t = {at_s:.3} s (sample {sample}): {reason}; valves driven to 0 V and disarmed{disarm}; logs in {out}")]
+    #[error("watchdog tripped at t = {at_s:.3} s (sample {sample}): {reason}; {action}{disarm}; logs in {out}")]
     Tripped {
-        /// Why.
-        reason: TripReason,
+        /// Why (boxed: the reasons carry their readings).
+        reason: Box<TripReason>,
         /// Loop time [s].
         at_s: f64,
         /// Sample index.
         sample: usize,
+        /// What was done about the outputs.
+        action: String,
         /// ", but …" when the safe-state write failed.
         disarm: String,
         /// Output folder.
@@ -104,6 +106,10 @@ pub struct TimingReport {
     pub latency: TimingSummary,
     /// Cycles that overran.
     pub missed_deadlines: usize,
+    /// Periods skipped after overruns (not run back-to-back).
+    pub skipped_periods: usize,
+    /// The most periods in a row that overran or were skipped (what `max_overruns` bounds).
+    pub longest_overrun_run: usize,
 }
 
 impl TimingReport {
@@ -115,6 +121,8 @@ impl TimingReport {
             jitter: t.jitter_summary(),
             latency: t.latency_summary(),
             missed_deadlines: t.missed(),
+            skipped_periods: t.skipped(),
+            longest_overrun_run: t.longest_overrun_run(),
         }
     }
 
@@ -123,7 +131,8 @@ impl TimingReport {
         let ms = |s: f64| s * 1e3;
         format!(
             "{} cycles at {:.0} Hz\nperiod jitter  p50 {:.3} ms  p99 {:.3} ms  max {:.3} ms\n\
-             read→write     p50 {:.3} ms  p99 {:.3} ms  max {:.3} ms\nmissed deadlines {}",
+             read→write     p50 {:.3} ms  p99 {:.3} ms  max {:.3} ms\nmissed deadlines {}, \
+             periods skipped {}, most overrun periods in a row {}",
             self.cycles,
             1.0 / self.period_s,
             ms(self.jitter.p50_s),
@@ -132,7 +141,9 @@ impl TimingReport {
             ms(self.latency.p50_s),
             ms(self.latency.p99_s),
             ms(self.latency.max_s),
-            self.missed_deadlines
+            self.missed_deadlines,
+            self.skipped_periods,
+            self.longest_overrun_run
         )
     }
 }
@@ -230,11 +241,7 @@ pub fn drive_rig_with(
     let device = ModbusBackend::connect(map.clone(), addr)?;
     let mut backend = CommandLimiter::new(device, map.valve_limits(), map.period_s);
     let mut watchdog = Watchdog::new(map.watchdog_config(), interrupt);
-    let mut settings = LoopSettings::from_scenario(scenario);
-    settings.armed = arm;
-    if arm {
-        backend.arm()?;
-    }
+    let settings = rig_settings(map, scenario, arm);
     let mut controllers = scenario.build_controllers();
     Ok(sim::run_loop(
         &settings,
@@ -244,6 +251,18 @@ pub fn drive_rig_with(
         Some(&mut watchdog),
         &mut NoSink,
     ))
+}
+
+/// The loop settings of a rig run: the scenario's, with a bumpless start (the controllers
+/// start from the measured positions, the command rises within the map's arming ramp; the loop
+/// arms only after its start check) and the outputs written only when `arm`.
+pub fn rig_settings(map: &ChannelMap, scenario: &Scenario, arm: bool) -> LoopSettings {
+    LoopSettings {
+        armed: arm,
+        start_from_measured: true,
+        arming_ramp_s: map.safety.arming_ramp_s,
+        ..LoopSettings::from_scenario(scenario)
+    }
 }
 
 /// The in-process run that a rig behind `map` should reproduce: the standalone plant seen
@@ -259,7 +278,7 @@ pub fn in_process_reference(map: &ChannelMap, scenario: &Scenario) -> sim::Recor
     };
     let mut controllers = s.build_controllers();
     sim::run_loop(
-        &LoopSettings::from_scenario(&s),
+        &rig_settings(map, &s, true),
         &mut backend,
         &mut controllers,
         &mut clock,
@@ -299,7 +318,7 @@ pub fn in_process_twin_reference(
     };
     let mut controllers = scenario.build_controllers();
     Ok(sim::run_loop(
-        &LoopSettings::from_scenario(scenario),
+        &rig_settings(map, scenario, true),
         &mut backend,
         &mut controllers,
         &mut clock,
@@ -330,22 +349,24 @@ pub fn write_rig_logs(
         armed,
     };
     output::write_json(&out.join("rig.json"), &report)?;
-    if let Some((sample, at_s, reason)) = &run.outcome.trip {
+    if let Some(trip) = &run.outcome.trip {
         #[derive(Serialize)]
-        struct Trip<'a> {
+        struct TripFile<'a> {
             sample: usize,
             at_s: f64,
             reason: &'a TripReason,
             message: String,
+            armed: bool,
             disarm_error: &'a Option<String>,
         }
         output::write_json(
             &out.join("trip.json"),
-            &Trip {
-                sample: *sample,
-                at_s: *at_s,
-                reason,
-                message: reason.to_string(),
+            &TripFile {
+                sample: trip.sample,
+                at_s: trip.t_s,
+                reason: &trip.reason,
+                message: trip.reason.to_string(),
+                armed: run.outcome.armed,
                 disarm_error: &run.outcome.disarm_error,
             },
         )?;
@@ -366,20 +387,39 @@ pub fn run_rig(opts: &RigOptions) -> Result<RigReport, RigError> {
     let interrupt = opts.ctrl_c.then(ctrl_c_flag);
     let run = drive_rig(&map, &scenario, opts.connect, opts.arm, interrupt)?;
     let report = write_rig_logs(&opts.out, &run, &scenario, opts.arm)?;
-    if let Some((sample, at_s, reason)) = run.outcome.trip {
-        return Err(RigError::Tripped {
-            reason,
-            at_s,
-            sample,
-            disarm: run
-                .outcome
-                .disarm_error
-                .map(|e| format!(", but the safe-state write failed ({e}): the device's own output watchdog must stop it"))
-                .unwrap_or_default(),
-            out: opts.out.display().to_string(),
-        });
+    match run.outcome.trip {
+        Some(ref trip) => Err(tripped(
+            trip.clone(),
+            &run.outcome,
+            opts.out.display().to_string(),
+        )),
+        None => Ok(report),
     }
-    Ok(report)
+}
+
+/// The error of a run that `trip` ended.
+fn tripped(trip: sim::Trip, outcome: &sim::LoopOutcome, out: String) -> RigError {
+    RigError::Tripped {
+        action: if outcome.armed {
+            "valves driven to 0 V and disarmed".into()
+        } else {
+            "not armed: nothing was written".into()
+        },
+        reason: Box::new(trip.reason),
+        at_s: trip.t_s,
+        sample: trip.sample,
+        disarm: outcome
+            .disarm_error
+            .as_ref()
+            .map(|e| {
+                format!(
+                    ", but the safe-state write failed ({e}): the device's own output watchdog \
+                     must stop it"
+                )
+            })
+            .unwrap_or_default(),
+        out,
+    }
 }
 
 /// Options of `facetwin rig-emulator`.
@@ -493,14 +533,8 @@ pub fn bench_rig(opts: &BenchRigOptions) -> Result<TimingReport, RigError> {
     })?;
     let run = drive_rig(&map, &scenario, emulator.addr(), true, None)?;
     emulator.stop();
-    if let Some((sample, at_s, reason)) = run.outcome.trip {
-        return Err(RigError::Tripped {
-            reason,
-            at_s,
-            sample,
-            disarm: String::new(),
-            out: "(bench: none)".into(),
-        });
+    if let Some(trip) = run.outcome.trip.clone() {
+        return Err(tripped(trip, &run.outcome, "(bench: none)".into()));
     }
     Ok(TimingReport::of(&run.timing))
 }

@@ -8,6 +8,12 @@
 //! - lateness_s(k) = wake_k − deadline_k [s];
 //! - latency_s(k) = write_done_k − read_start_k, the read → write latency [s];
 //! - missed(k): the cycle's write finished after deadline_(k+1), or it woke a period late.
+//!
+//! Overruns: a sample whose whole period has passed before the loop could wait for it is not
+//! run late, back-to-back with the next: the clock skips to the next deadline still ahead and
+//! says which sample that is ([`Wake::slot`]), so the loop runs on the schedule again and the
+//! controllers are told how many periods were missed ([`crate::control::Controller::skip`]).
+//! `skipped(k)` counts them.
 
 use std::time::{Duration, Instant};
 
@@ -26,6 +32,9 @@ pub struct CycleTiming {
     pub latency_s: f64,
     /// The cycle overran its deadline.
     pub missed: bool,
+    /// Periods skipped before this cycle (its sample came that many periods after the one
+    /// the loop asked for).
+    pub skipped: usize,
 }
 
 /// The timing channels of a real-time run, one entry per cycle.
@@ -81,14 +90,33 @@ impl LoopTiming {
         self.cycles.iter().filter(|c| c.missed).count()
     }
 
+    /// Number of periods skipped after overruns.
+    pub fn skipped(&self) -> usize {
+        self.cycles.iter().map(|c| c.skipped).sum()
+    }
+
+    /// The most periods in a row that overran or were skipped, as the watchdog counts them
+    /// against `[watchdog] max_overruns` (before each cycle's check: the run so far plus the
+    /// periods skipped to reach it).
+    pub fn longest_overrun_run(&self) -> usize {
+        let (mut run, mut longest) = (0, 0);
+        for c in &self.cycles {
+            run += c.skipped;
+            longest = longest.max(run);
+            run = if c.missed { run + 1 } else { 0 };
+        }
+        longest
+    }
+
     /// Write `loop_timing.csv`: `cycle, wake_s, period_s, jitter_s, lateness_s, latency_s,
-    /// missed_deadline` (0/1); a latency of a cycle that wrote nothing is an empty field.
+    /// missed_deadline` (0/1), `skipped_periods`; a latency of a cycle that wrote nothing is an
+    /// empty field.
     pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
         use std::io::Write;
         let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
         writeln!(
             w,
-            "cycle,wake_s,period_s,jitter_s,lateness_s,latency_s,missed_deadline"
+            "cycle,wake_s,period_s,jitter_s,lateness_s,latency_s,missed_deadline,skipped_periods"
         )?;
         for (k, c) in self.cycles.iter().enumerate() {
             write!(
@@ -99,23 +127,42 @@ impl LoopTiming {
             if !c.latency_s.is_nan() {
                 write!(w, "{:.9}", c.latency_s)?;
             }
-            writeln!(w, ",{}", u8::from(c.missed))?;
+            writeln!(w, ",{},{}", u8::from(c.missed), c.skipped)?;
         }
         w.flush()
     }
+}
+
+/// Which sample the loop woke for, and when.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wake {
+    /// The sample k (t = k·T): the one asked for, or a later one when its period had already
+    /// passed (an overrun).
+    pub slot: usize,
+    /// Time since the loop started [s].
+    pub wake_s: f64,
 }
 
 /// How the loop waits for its next sample.
 pub trait Pacer {
     /// The loop starts now (sample 0 is due at once).
     fn start(&mut self) {}
-    /// Wait for sample `k` (t = k·T); returns the time since the loop started [s].
-    fn wait_for(&mut self, k: usize) -> f64;
+    /// Wait for sample `k` (t = k·T), or for the next one still ahead when k's period has
+    /// passed already.
+    fn wait_for(&mut self, k: usize) -> Wake;
     /// Time since the loop started, now [s].
     fn now_s(&self) -> f64;
-    /// Record the cycle that woke at `wake_s`: read started at `read_start_s`, write finished
-    /// at `write_done_s` (`None`: nothing written).
-    fn end_cycle(&mut self, k: usize, wake_s: f64, read_start_s: f64, write_done_s: Option<f64>);
+    /// Record the cycle of sample `k` that woke at `wake_s`: read started at `read_start_s`,
+    /// write finished at `write_done_s` (`None`: nothing written), `skipped` periods before
+    /// it. Returns whether it overran (missed its deadline).
+    fn end_cycle(
+        &mut self,
+        k: usize,
+        wake_s: f64,
+        read_start_s: f64,
+        write_done_s: Option<f64>,
+        skipped: usize,
+    ) -> bool;
     /// The timing recorded so far (`None` for simulated time).
     fn timing(&self) -> Option<&LoopTiming>;
 }
@@ -128,13 +175,18 @@ pub struct SimulatedClock {
 }
 
 impl Pacer for SimulatedClock {
-    fn wait_for(&mut self, k: usize) -> f64 {
-        k as f64 * self.period_s
+    fn wait_for(&mut self, k: usize) -> Wake {
+        Wake {
+            slot: k,
+            wake_s: k as f64 * self.period_s,
+        }
     }
     fn now_s(&self) -> f64 {
         0.0
     }
-    fn end_cycle(&mut self, _: usize, _: f64, _: f64, _: Option<f64>) {}
+    fn end_cycle(&mut self, _: usize, _: f64, _: f64, _: Option<f64>, _: usize) -> bool {
+        false
+    }
     fn timing(&self) -> Option<&LoopTiming> {
         None
     }
@@ -179,24 +231,41 @@ impl Pacer for RealTimeClock {
         self.timing.cycles.clear();
     }
 
-    fn wait_for(&mut self, k: usize) -> f64 {
-        let deadline = k as f64 * self.period_s;
-        let sleep_until = deadline - self.spin_s;
+    fn wait_for(&mut self, k: usize) -> Wake {
+        let t = self.period_s;
         let now = self.now_s();
+        // Sample k's whole period has passed: run the next sample still ahead, on time.
+        let k = if now > k as f64 * t + t {
+            (now / t).floor() as usize + 1
+        } else {
+            k
+        };
+        let deadline = k as f64 * t;
+        let sleep_until = deadline - self.spin_s;
         if sleep_until > now {
             std::thread::sleep(Duration::from_secs_f64(sleep_until - now));
         }
         while self.now_s() < deadline {
             std::hint::spin_loop();
         }
-        self.now_s()
+        Wake {
+            slot: k,
+            wake_s: self.now_s(),
+        }
     }
 
     fn now_s(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
     }
 
-    fn end_cycle(&mut self, k: usize, wake_s: f64, read_start_s: f64, write_done_s: Option<f64>) {
+    fn end_cycle(
+        &mut self,
+        k: usize,
+        wake_s: f64,
+        read_start_s: f64,
+        write_done_s: Option<f64>,
+        skipped: usize,
+    ) -> bool {
         let t = self.period_s;
         let deadline = k as f64 * t;
         let period_s = self.last_wake_s.map_or(t, |w| wake_s - w);
@@ -209,7 +278,9 @@ impl Pacer for RealTimeClock {
             lateness_s: wake_s - deadline,
             latency_s: write_done_s.map_or(f64::NAN, |w| w - read_start_s),
             missed: done > deadline + t || wake_s - deadline > t,
+            skipped,
         });
+        self.timing.cycles.last().is_some_and(|c| c.missed)
     }
 
     fn timing(&self) -> Option<&LoopTiming> {

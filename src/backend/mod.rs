@@ -19,7 +19,7 @@ pub mod plant;
 pub mod twin;
 pub mod watchdog;
 
-pub use clock::{LoopTiming, Pacer, RealTimeClock, SimulatedClock};
+pub use clock::{LoopTiming, Pacer, RealTimeClock, SimulatedClock, Wake};
 pub use limits::CommandLimiter;
 pub use plant::PlantBackend;
 pub use twin::TwinBackend;
@@ -128,6 +128,12 @@ pub trait Backend: Send {
     /// The command that reaches cylinder `i`'s valve over the coming period [V] (after any
     /// simulated computation delay); for hardware, the last value written.
     fn applied_v(&self, i: usize) -> f64;
+    /// The command that cylinder `i`'s last write became as the device took it: after any
+    /// limiter and the output's quantisation, before any simulated transport delay [V]. The
+    /// loop hands it back to the controllers ([`crate::control::Controller::observe_applied`]).
+    fn accepted_v(&self, i: usize) -> f64 {
+        self.applied_v(i)
+    }
     /// The true state of cylinder `i` at loop time `t_s`, where the backend knows it.
     fn truth(&self, _i: usize, _t_s: f64) -> Option<PlantTruth> {
         None
@@ -160,6 +166,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn applied_v(&self, i: usize) -> f64 {
         (**self).applied_v(i)
+    }
+    fn accepted_v(&self, i: usize) -> f64 {
+        (**self).accepted_v(i)
     }
     fn truth(&self, i: usize, t_s: f64) -> Option<PlantTruth> {
         (**self).truth(i, t_s)

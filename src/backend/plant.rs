@@ -26,6 +26,8 @@ pub struct PlantBackend {
     loads: Vec<FrictionLoad>,
     pending: DelayLine,
     applied_v: Vec<f64>,
+    /// The commands of the last write, before the delay line [V].
+    written_v: Vec<f64>,
     substep_s: f64,
     model: PreparedModel,
 }
@@ -46,6 +48,7 @@ impl PlantBackend {
             loads: scenario.loads.clone(),
             pending: DelayLine::new(n, delay),
             applied_v: vec![0.0; n],
+            written_v: vec![0.0; n],
             substep_s: scenario.plant_substep_s,
             model: PreparedModel::new(scenario.plant),
         }
@@ -73,6 +76,7 @@ impl Backend for PlantBackend {
     fn disarm(&mut self) -> Result<(), BackendError> {
         self.pending.clear();
         self.applied_v.iter_mut().for_each(|u| *u = 0.0);
+        self.written_v.iter_mut().for_each(|u| *u = 0.0);
         Ok(())
     }
 
@@ -95,12 +99,17 @@ impl Backend for PlantBackend {
         }
         for (i, &u) in commands_v.iter().enumerate() {
             self.applied_v[i] = self.pending.push(i, u);
+            self.written_v[i] = u;
         }
         Ok(())
     }
 
     fn applied_v(&self, i: usize) -> f64 {
         self.applied_v.get(i).copied().unwrap_or(0.0)
+    }
+
+    fn accepted_v(&self, i: usize) -> f64 {
+        self.written_v.get(i).copied().unwrap_or(0.0)
     }
 
     fn truth(&self, i: usize, t_s: f64) -> Option<PlantTruth> {

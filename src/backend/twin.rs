@@ -32,6 +32,8 @@ pub struct TwinBackend {
     sensors: Vec<PositionSensor>,
     pending: DelayLine,
     applied_v: Vec<f64>,
+    /// The commands of the last write, before the delay line [V].
+    written_v: Vec<f64>,
     /// Simulated time not yet stepped [s].
     debt_s: f64,
     /// Face time at the loop's t = 0 [s].
@@ -121,6 +123,7 @@ impl TwinBackend {
                 .collect(),
             pending: DelayLine::new(c, delay),
             applied_v: vec![0.0; c],
+            written_v: vec![0.0; c],
             debt_s: 0.0,
             t0_s: sim.time_s(),
             previous_v: supports.iter().map(|&i| sim.ram_stroke(i).1).collect(),
@@ -169,6 +172,7 @@ impl Backend for TwinBackend {
         self.pending.clear();
         for (k, &i) in self.supports.iter().enumerate() {
             self.applied_v[k] = 0.0;
+            self.written_v[k] = 0.0;
             self.sim.set_ram_command(i, 0.0);
         }
         Ok(())
@@ -193,6 +197,7 @@ impl Backend for TwinBackend {
         }
         for (k, &u) in commands_v.iter().enumerate() {
             self.applied_v[k] = self.pending.push(k, u);
+            self.written_v[k] = u;
             self.sim
                 .set_ram_command(self.supports[k], self.applied_v[k]);
         }
@@ -201,6 +206,10 @@ impl Backend for TwinBackend {
 
     fn applied_v(&self, i: usize) -> f64 {
         self.applied_v.get(i).copied().unwrap_or(0.0)
+    }
+
+    fn accepted_v(&self, i: usize) -> f64 {
+        self.written_v.get(i).copied().unwrap_or(0.0)
     }
 
     fn truth(&self, k: usize, _t_s: f64) -> Option<PlantTruth> {

@@ -10,10 +10,26 @@
 //! - y_i ∉ [y_stroke,min, y_stroke,max]: the rod is past its soft stroke limits;
 //! - max(P1,i, P2,i) > P_max,i;
 //! - the device's scan counter has not moved for `stale_cycles` reads (stale values);
-//! - y_i is bit-for-bit unchanged over `frozen_cycles` new conversions (scan counter moved)
-//!   while |u_i| ≥ `frozen_min_command_v` (a frozen sensor: a driven valve must move the rod);
-//! - the e-stop input is active;
-//! - an interrupt (Ctrl-C) was requested.
+//! - a frozen sensor (see below);
+//! - the e-stop input is active (a reply without its bit counts as active);
+//! - an interrupt (Ctrl-C) was requested;
+//! - `max_overruns` control periods in a row were overrun or missed (the loop counts them);
+//! - at arming, |y_i − y_d,i(0)| > `max_start_offset_m`: the reference does not start where the
+//!   rod is, so arming is refused with both positions (nothing is written).
+//!
+//! **Frozen sensor.** A driven valve must move the rod unless the rod is stalled against a load
+//! or an end stop. The check watches a window of new conversions (scan counter moved) over
+//! which the valve was driven one way, |u_i| ≥ `frozen_min_command_v` with one sign, and the
+//! reading stayed within ±`frozen_band_m` of where the window began (a band above the sensor's
+//! noise, so a stuck but noisy channel is caught, and not only bit-identical counts). Any
+//! motion beyond the band, a change of direction or a resting valve starts a new window.
+//! - With chamber pressures: a driven chamber (cap for u > 0, rod for u < 0) at or above
+//!   `stall_pressure_pa` says the rod pushes against a load or a stop with the supply behind
+//!   it, so the window starts again; below it oil flows through the open valve and the rod must
+//!   move, so `frozen_cycles` conversions without motion trip.
+//! - Without pressures the stall cannot be seen: only the consistency of command and motion
+//!   over the longer window `frozen_cycles_unmeasured` trips (a rod held against a load that
+//!   long by a driven valve is worth a stop too; the message says both causes).
 
 use super::Readings;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -82,12 +98,48 @@ pub enum TripReason {
         cycles: usize,
     },
     /// A sensor stopped changing while its valve was driven.
-    #[error("cylinder {cylinder}: position frozen for {cycles} cycles while the valve was driven")]
+    #[error(
+        "cylinder {cylinder}: position within ±{band_m} m for {cycles} cycles while the valve \
+         was driven one way{cause}"
+    )]
     Frozen {
         /// Cylinder (from 1).
         cylinder: usize,
         /// Cycles.
         cycles: usize,
+        /// The motion band [m].
+        band_m: f64,
+        /// What it means.
+        cause: String,
+    },
+    /// Control periods overran or were missed in a row.
+    #[error(
+        "{cycles} control periods in a row overran or were missed (limit {max}): the loop \
+         cannot keep its period"
+    )]
+    Overrun {
+        /// Periods in a row.
+        cycles: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// Arming refused: the reference does not start at the rod.
+    #[error(
+        "cylinder {cylinder}: arming refused: the rod is at {measured_m:.6} m, the reference \
+         starts at {reference_m:.6} m ({offset_m:.6} m apart, at most {max_m} m allowed); move \
+         the rod or start the reference there"
+    )]
+    StartOffset {
+        /// Cylinder (from 1).
+        cylinder: usize,
+        /// Measured position [m].
+        measured_m: f64,
+        /// Reference start [m].
+        reference_m: f64,
+        /// |difference| [m].
+        offset_m: f64,
+        /// Allowed [m].
+        max_m: f64,
     },
     /// The e-stop input is active.
     #[error("emergency stop input active")]
@@ -108,10 +160,33 @@ pub struct WatchdogConfig {
     pub pressure_max_pa: Vec<Option<f64>>,
     /// Scan-counter reads without change before a stale trip (0 = no check).
     pub stale_cycles: usize,
-    /// Unchanged-position cycles under a driven valve before a frozen trip (0 = no check).
+    /// New conversions without motion under a driven valve before a frozen trip, where the
+    /// pressures are measured (0 = no check).
     pub frozen_cycles: usize,
+    /// The same without pressure sensors (the longer window; 0 = no check).
+    pub frozen_cycles_unmeasured: usize,
     /// |u| [V] above which the valve counts as driven.
     pub frozen_min_command_v: f64,
+    /// Motion band of the frozen check, per cylinder [m].
+    pub frozen_band_m: Vec<f64>,
+    /// Driven-chamber pressure at or above which a motionless rod counts as stalled, per
+    /// cylinder [Pa] (`None`: no pressure sensors).
+    pub stall_pressure_pa: Vec<Option<f64>>,
+    /// Control periods in a row that may overrun or be missed before a trip (0 = no check).
+    pub max_overruns: usize,
+    /// Largest |y − y_d(0)| at arming [m] (∞ = no check).
+    pub max_start_offset_m: f64,
+}
+
+/// One cylinder's frozen-sensor window.
+#[derive(Debug, Clone, Copy, Default)]
+struct FrozenWindow {
+    /// Sign of the command over the window (0: not driven).
+    direction: f64,
+    /// The reading where the window began [m].
+    anchor_m: f64,
+    /// New conversions in the window.
+    cycles: usize,
 }
 
 /// The per-cycle checker with its counters.
@@ -121,8 +196,7 @@ pub struct Watchdog {
     interrupt: Option<Arc<AtomicBool>>,
     last_heartbeat: Option<u32>,
     stale_count: usize,
-    last_position_m: Vec<f64>,
-    frozen_count: Vec<usize>,
+    frozen: Vec<FrozenWindow>,
 }
 
 impl Watchdog {
@@ -134,9 +208,38 @@ impl Watchdog {
             interrupt,
             last_heartbeat: None,
             stale_count: 0,
-            last_position_m: vec![f64::NAN; n],
-            frozen_count: vec![0; n],
+            frozen: vec![FrozenWindow::default(); n],
         }
+    }
+
+    /// The arming check: every reading within `max_start_offset_m` of its reference's start.
+    pub fn check_start(&self, r: &Readings, reference_start_m: f64) -> Result<(), TripReason> {
+        for (i, &y) in r.positions_m.iter().enumerate() {
+            let offset_m = (y - reference_start_m).abs();
+            // NaN readings are the per-cycle check's (NotFinite); here only a real offset.
+            if offset_m > self.cfg.max_start_offset_m {
+                return Err(TripReason::StartOffset {
+                    cylinder: i + 1,
+                    measured_m: y,
+                    reference_m: reference_start_m,
+                    offset_m,
+                    max_m: self.cfg.max_start_offset_m,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The overrun check: `in_a_row` periods in a row overran or were missed.
+    pub fn check_overruns(&self, in_a_row: usize) -> Result<(), TripReason> {
+        let max = self.cfg.max_overruns;
+        if max > 0 && in_a_row >= max {
+            return Err(TripReason::Overrun {
+                cycles: in_a_row,
+                max,
+            });
+        }
+        Ok(())
     }
 
     /// Check one cycle's readings; `last_commands_v` are the commands written in the previous
@@ -155,10 +258,14 @@ impl Watchdog {
         let fresh = self.check_heartbeat(r.heartbeat)?;
         for (i, &y) in r.positions_m.iter().enumerate() {
             let u_v = last_commands_v.get(i).copied().unwrap_or(0.0);
-            self.check_position(i, y, u_v, fresh)?;
-            if let Some(p) = r.pressures.get(i).copied().flatten() {
+            let pressures = r.pressures.get(i).copied().flatten();
+            if let Some(p) = pressures {
                 self.check_pressure(i, p.cap_pa, "cap pressure")?;
                 self.check_pressure(i, p.rod_pa, "rod pressure")?;
+            }
+            self.check_position(i, y)?;
+            if fresh {
+                self.check_frozen(i, y, u_v, pressures)?;
             }
         }
         Ok(())
@@ -178,15 +285,7 @@ impl Watchdog {
         Ok(fresh)
     }
 
-    /// `fresh`: the device made a new conversion since the last read; a repeated value without
-    /// one is a stale-data matter (the scan counter's check), not a frozen sensor.
-    fn check_position(
-        &mut self,
-        i: usize,
-        y: f64,
-        u_v: f64,
-        fresh: bool,
-    ) -> Result<(), TripReason> {
+    fn check_position(&self, i: usize, y: f64) -> Result<(), TripReason> {
         let cylinder = i + 1;
         if !y.is_finite() {
             return Err(TripReason::NotFinite {
@@ -214,23 +313,62 @@ impl Watchdog {
                 });
             }
         }
-        let driven = u_v.abs() >= self.cfg.frozen_min_command_v;
-        let same = self.last_position_m.get(i).is_some_and(|&p| p == y);
-        if let Some(c) = self.frozen_count.get_mut(i) {
-            if !(same && driven) {
-                *c = 0;
-            } else if fresh {
-                *c += 1;
+        Ok(())
+    }
+
+    /// One new conversion of cylinder `i` into its frozen-sensor window (see the module doc).
+    fn check_frozen(
+        &mut self,
+        i: usize,
+        y: f64,
+        u_v: f64,
+        pressures: Option<crate::hydraulics::ChamberPressures>,
+    ) -> Result<(), TripReason> {
+        let cfg = &self.cfg;
+        let band_m = cfg.frozen_band_m.get(i).copied().unwrap_or(0.0);
+        let Some(w) = self.frozen.get_mut(i) else {
+            return Ok(());
+        };
+        let direction = if u_v.abs() >= cfg.frozen_min_command_v {
+            u_v.signum()
+        } else {
+            0.0
+        };
+        let stall_pa = cfg.stall_pressure_pa.get(i).copied().flatten();
+        let (limit, measured) = match (pressures, stall_pa) {
+            (Some(p), Some(stall_pa)) => {
+                let driven_pa = if direction > 0.0 { p.cap_pa } else { p.rod_pa };
+                (cfg.frozen_cycles, Some(driven_pa >= stall_pa))
             }
-            if self.cfg.frozen_cycles > 0 && *c >= self.cfg.frozen_cycles {
-                return Err(TripReason::Frozen {
-                    cylinder,
-                    cycles: *c,
-                });
-            }
+            _ => (cfg.frozen_cycles_unmeasured, None),
+        };
+        let stalled = measured == Some(true);
+        if direction == 0.0
+            || direction != w.direction
+            || (y - w.anchor_m).abs() > band_m
+            || stalled
+        {
+            *w = FrozenWindow {
+                direction,
+                anchor_m: y,
+                cycles: 0,
+            };
+            return Ok(());
         }
-        if let Some(p) = self.last_position_m.get_mut(i) {
-            *p = y;
+        w.cycles += 1;
+        if limit > 0 && w.cycles >= limit {
+            let cause = match measured {
+                Some(_) => ", with the driven chamber below the stall pressure: the sensor is \
+                            frozen"
+                    .to_string(),
+                None => " (no pressure sensors: a frozen sensor or a stalled rod)".to_string(),
+            };
+            return Err(TripReason::Frozen {
+                cylinder: i + 1,
+                cycles: w.cycles,
+                band_m,
+                cause,
+            });
         }
         Ok(())
     }

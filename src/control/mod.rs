@@ -68,6 +68,29 @@ pub trait Controller: Send {
     }
     /// Compute the command for one sample.
     fn update(&mut self, input: &ControlInput) -> ControlOutput;
+    /// The command that the last [`Controller::update`] became on its way to the valve, after
+    /// the loop's limiter, the output's saturation and quantisation [V]. A controller whose
+    /// learning depends on saturation (PI's anti-windup, the ROC's adaptation freeze) acts on
+    /// this, not on its own clamp: an integration or adaptation step that the applied command
+    /// did not carry out is dropped. A driver that never calls it gets the controller's own
+    /// clamp (the step is committed at the next update, with the same numbers).
+    fn observe_applied(&mut self, _applied_v: f64) {}
+    /// The loop missed `periods` samples (an overrun on hardware): the valve held its last
+    /// command and no measurement came. The controller advances its internal clocks over
+    /// them without correcting anything, so that its next update sees the elapsed time.
+    fn skip(&mut self, _periods: usize) {}
+}
+
+/// How far the applied command may differ from the requested one before it counts as limited
+/// [V]: above half a count of a 12-bit ±10 V output (2.4 mV), so quantisation alone never
+/// freezes learning, and far below any limiter's effect that matters.
+pub const APPLIED_TOLERANCE_V: f64 = 0.01;
+
+/// Whether `applied_v` falls short of `command_v` in the direction in which `push` would
+/// drive it further (the command was limited and the step would wind it up).
+pub fn limited_towards(command_v: f64, applied_v: f64, push: f64) -> bool {
+    let shortfall_v = command_v - applied_v;
+    shortfall_v.abs() > APPLIED_TOLERANCE_V && shortfall_v * push > 0.0
 }
 
 /// Cross-coupling synchronisation between adjacent cylinders (Remark 4 promises it; the printed

@@ -3,9 +3,15 @@
 //! u = sat(k_p·ε + k_i·∫ε dt), ε = (y_d − y) − k_sync·Σ_j (e − e_j)
 //!
 //! The integrator is frozen while the output is saturated and the error would drive it further
-//! into saturation, so leaving saturation takes no unwinding time.
+//! into saturation, so leaving saturation takes no unwinding time. Saturation is the command's
+//! own clamp and, where the loop reports it ([`Controller::observe_applied`]), the command the
+//! valve really got (after the loop's limiter, the arming ramp, the output's quantisation): the
+//! sample's integration step ε·T is held until then and dropped when the applied command fell
+//! short in the direction ε pushes.
 
-use super::{ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate};
+use super::{
+    limited_towards, ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate,
+};
 use serde::Serialize;
 
 /// PI gains and limits.
@@ -29,6 +35,18 @@ pub struct PiController {
     cfg: PiConfig,
     integral_m_s: f64,
     last_error_m: f64,
+    /// The last update's integration step and its command, until the loop reports what was
+    /// applied (or the next update commits it).
+    pending: Option<PendingStep>,
+}
+
+/// An integration step waiting for the applied command.
+#[derive(Debug, Clone, Copy)]
+struct PendingStep {
+    /// ε [m].
+    eps_m: f64,
+    /// The command returned [V].
+    command_v: f64,
 }
 
 impl PiController {
@@ -38,6 +56,13 @@ impl PiController {
             cfg,
             integral_m_s: 0.0,
             last_error_m: 0.0,
+            pending: None,
+        }
+    }
+
+    fn commit_pending(&mut self) {
+        if let Some(p) = self.pending.take() {
+            self.integral_m_s += p.eps_m * self.cfg.sample_period_s;
         }
     }
 
@@ -55,9 +80,27 @@ impl Controller for PiController {
     fn reset(&mut self, _initial_position_m: f64) {
         self.integral_m_s = 0.0;
         self.last_error_m = 0.0;
+        self.pending = None;
+    }
+
+    fn observe_applied(&mut self, applied_v: f64) {
+        if let Some(p) = self.pending {
+            if limited_towards(p.command_v, applied_v, p.eps_m) {
+                self.pending = None;
+            } else {
+                self.commit_pending();
+            }
+        }
+    }
+
+    fn skip(&mut self, _periods: usize) {
+        // The held command carried the last step; the missed samples add no area (no error was
+        // measured over them).
+        self.commit_pending();
     }
 
     fn update(&mut self, input: &ControlInput) -> ControlOutput {
+        self.commit_pending();
         let c = &self.cfg;
         let e_m = input.measured_position_m - input.reference.position_m;
         let rate = (e_m - self.last_error_m) / c.sample_period_s;
@@ -72,7 +115,10 @@ impl Controller for PiController {
         let u = unsat.clamp(-c.command_limit_v, c.command_limit_v);
         let saturated_same_way = unsat != u && eps_m.signum() == unsat.signum();
         if !saturated_same_way {
-            self.integral_m_s += eps_m * c.sample_period_s;
+            self.pending = Some(PendingStep {
+                eps_m,
+                command_v: u,
+            });
         }
         ControlOutput {
             command_v: u,

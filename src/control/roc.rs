@@ -22,14 +22,21 @@
 //!   frequencies well below 1/τ acts like a delay τ), the law is evaluated on the state
 //!   predicted h ahead by the differentiator's own Taylor series and on y_d(t + h).
 //! * Adaptation is frozen while the command is saturated (no learning of what the valve
-//!   could not deliver).
+//!   could not deliver): the command's own clamp and, where the loop reports it
+//!   ([`Controller::observe_applied`]), the command the valve really got. A sample's
+//!   adaptation step waits for that report (or is made at the next update, with the same
+//!   numbers, where no report comes).
+//! * Missed samples ([`Controller::skip`], an overrun on hardware) advance the differentiator
+//!   by prediction alone (no correction), so its estimates stay on the elapsed time.
 //!
 //! Units: e_1 [m], e_2 [m/s], e_3 [m/s²], D̂ [m/s³], u [V], k_i [1/s].
 
 use super::differentiator::{Discretisation, LevantDifferentiator, MAX_ORDER};
 use super::model::{NominalModel, PreparedModel};
 use super::rbf::{RbfConfig, RbfNetwork, MAX_INPUTS};
-use super::{ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate};
+use super::{
+    ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate, APPLIED_TOLERANCE_V,
+};
 use serde::Serialize;
 
 /// A signal that can feed the compensator's input λ.
@@ -128,6 +135,8 @@ pub struct RocController {
     horizon_taylor: [f64; MAX_ORDER + 1],
     /// 1/φ of the robust term [s²/m].
     inv_robust_boundary: f64,
+    /// The last update's adaptation (e_3 [m/s²], command [V]) waiting for the applied command.
+    pending_adaptation: Option<(f64, f64)>,
 }
 
 impl RocController {
@@ -171,6 +180,14 @@ impl RocController {
             hod,
             nnc,
             horizon_taylor,
+            pending_adaptation: None,
+        }
+    }
+
+    /// Make the pending adaptation step (eq 29) with the factors of the last evaluation.
+    fn commit_adaptation(&mut self) {
+        if let Some((e3, _)) = self.pending_adaptation.take() {
+            self.nnc.adapt(e3, self.cfg.sample_period_s);
         }
     }
 
@@ -207,6 +224,24 @@ impl Controller for RocController {
         self.hod.reset();
         self.hod.set_state(&[initial_position_m]);
         self.nnc.reset();
+        self.pending_adaptation = None;
+    }
+
+    fn observe_applied(&mut self, applied_v: f64) {
+        if let Some((_, command_v)) = self.pending_adaptation {
+            if (command_v - applied_v).abs() > APPLIED_TOLERANCE_V {
+                self.pending_adaptation = None;
+            } else {
+                self.commit_adaptation();
+            }
+        }
+    }
+
+    fn skip(&mut self, periods: usize) {
+        self.commit_adaptation();
+        for _ in 0..periods {
+            self.hod.update(f64::NAN);
+        }
     }
 
     fn reference_lead_s(&self) -> f64 {
@@ -214,6 +249,7 @@ impl Controller for RocController {
     }
 
     fn update(&mut self, input: &ControlInput) -> ControlOutput {
+        self.commit_adaptation();
         let c = &self.cfg;
         let y = if input.measured_position_m.is_finite() {
             input.measured_position_m
@@ -285,7 +321,7 @@ impl Controller for RocController {
             0.0
         };
         if c.nnc_enabled && unsat == u {
-            self.nnc.adapt(e3, c.sample_period_s);
+            self.pending_adaptation = Some((e3, u));
         }
         ControlOutput {
             command_v: u,

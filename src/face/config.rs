@@ -8,9 +8,32 @@ use crate::scenario::file::{
 };
 use crate::scenario::{
     name_or_stem, parse_toml, plant_params, read_file, Checker, Scenario, ScenarioError,
+    MAX_DURATION_S,
 };
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+
+/// Most supports on a face (450 m at the 1.5 m pitch).
+pub const MAX_SUPPORTS: usize = 300;
+/// Shortest rapier step [s].
+pub const MIN_PHYSICS_DT_S: f64 = 1e-5;
+/// Longest rapier step [s].
+pub const MAX_PHYSICS_DT_S: f64 = 0.005;
+/// Most physics steps of one run, max_duration_s / physics_dt_s: a day
+/// ([`MAX_DURATION_S`]) at the default 2 ms step is 4.3·10⁷; a finer step shortens the longest
+/// run in proportion.
+pub const MAX_PHYSICS_STEPS: f64 = 5e7;
+/// Longest logging period [physics steps] (0 logs every step, as 1 does).
+pub const MAX_LOG_EVERY_STEPS: usize = 1_000_000;
+/// Shortest pull or push of the advance sequence [s]: a 0.6 m step in 0.1 s would take
+/// 6 m/s, about ten times the fastest the shipped ram's valve moves it even unloaded.
+pub const MIN_MOVE_DURATION_S: f64 = 0.1;
+/// Most supports pulled at once.
+pub const MAX_GROUP_SIZE: usize = 10;
+/// Most shearer passes of one run.
+pub const MAX_CYCLES: usize = 20;
+/// Most correction moves after one pull or push.
+pub const MAX_CORRECTIONS: usize = 10;
 
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -436,7 +459,7 @@ pub struct FaceScenario {
     pub description: String,
     /// Seed (floor friction, sensor noise).
     pub seed: u64,
-    /// Number of supports (1 to 300).
+    /// Number of supports (1 to [`MAX_SUPPORTS`]).
     pub supports: usize,
     /// Physics step [s].
     pub physics_dt_s: f64,
@@ -530,18 +553,36 @@ impl FaceScenario {
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let raw: FaceFile = parse_toml(text, path)?;
         let c = Checker { path };
-        if raw.supports == 0 || raw.supports > 300 {
-            return Err(c.fail(
-                "supports",
-                format!("must be 1 to 300 (got {})", raw.supports),
-            ));
-        }
-        let physics_dt_s = c.within("physics_dt_s", raw.physics_dt_s, 0.0, 0.005)?;
-        let hydraulic_substep_s = c.within(
+        c.count("supports", raw.supports, 1, MAX_SUPPORTS)?;
+        let physics_dt_s = c.range(
+            "physics_dt_s",
+            raw.physics_dt_s,
+            MIN_PHYSICS_DT_S,
+            MAX_PHYSICS_DT_S,
+        )?;
+        let hydraulic_substep_s = c.substep(
             "hydraulic_substep_s",
             raw.hydraulic_substep_s,
-            0.0,
+            "physics_dt_s",
             physics_dt_s,
+        )?;
+        let settle_s = c.range("settle_s", raw.settle_s, 0.0, MAX_DURATION_S)?;
+        let max_duration_s = c.within("max_duration_s", raw.max_duration_s, 0.0, MAX_DURATION_S)?;
+        if max_duration_s / physics_dt_s > MAX_PHYSICS_STEPS {
+            return Err(c.fail(
+                "max_duration_s",
+                format!(
+                    "takes {:.3e} physics steps of physics_dt_s {physics_dt_s}; at most \
+                     {MAX_PHYSICS_STEPS:e}",
+                    max_duration_s / physics_dt_s
+                ),
+            ));
+        }
+        let log_every_steps = c.count(
+            "log_every_steps",
+            raw.log_every_steps,
+            0,
+            MAX_LOG_EVERY_STEPS,
         )?;
         let f = &raw.floor;
         let friction_distribution = match f.distribution.as_str() {
@@ -586,12 +627,11 @@ impl FaceScenario {
                 ),
             ));
         }
-        if a.group_size == 0 || a.group_size > 10 {
-            return Err(c.fail("advance.group_size", "must be 1 to 10"));
-        }
-        if a.cycles == 0 || a.cycles > 20 {
-            return Err(c.fail("advance.cycles", "must be 1 to 20"));
-        }
+        c.count("advance.group_size", a.group_size, 1, MAX_GROUP_SIZE)?;
+        c.count("advance.cycles", a.cycles, 1, MAX_CYCLES)?;
+        c.count("advance.trail_supports", a.trail_supports, 0, MAX_SUPPORTS)?;
+        c.count("advance.snake_supports", a.snake_supports, 0, MAX_SUPPORTS)?;
+        let step_m = c.within("advance.step_m", a.step_m, 0.0, 0.69)?;
         let s_curve = match a.profile.as_str() {
             "quintic" => false,
             "s-curve" => true,
@@ -603,14 +643,14 @@ impl FaceScenario {
             }
         };
         // The snake's steepest slope 1.875·step/L must fit the chain's yaw freedom.
-        let slope = 1.875 * a.step_m / (a.snake_supports.max(1) as f64 * super::world::PITCH_M);
+        let slope = 1.875 * step_m / (a.snake_supports.max(1) as f64 * super::world::PITCH_M);
         if slope > f64::from(super::world::PAN_YAW_LIMIT_RAD).tan() {
             return Err(c.fail(
                 "advance.snake_supports",
                 format!(
                     "is too short: the snake's slope {:.1}° exceeds the conveyor's ±3° (use ≥ {})",
                     slope.atan().to_degrees(),
-                    (1.875 * a.step_m
+                    (1.875 * step_m
                         / (f64::from(super::world::PAN_YAW_LIMIT_RAD).tan()
                             * super::world::PITCH_M))
                         .ceil()
@@ -618,14 +658,24 @@ impl FaceScenario {
             ));
         }
         let advance = AdvanceConfig {
-            step_m: c.within("advance.step_m", a.step_m, 0.0, 0.69)?,
+            step_m,
             ram_reserve_m: match a.ram_reserve_m {
                 Some(r) => c.non_negative("advance.ram_reserve_m", r)?,
                 None if raw.alignment.enabled => ALIGNED_RAM_RESERVE_M,
                 None => 0.0,
             },
-            pull_duration_s: c.positive("advance.pull_duration_s", a.pull_duration_s)?,
-            push_duration_s: c.positive("advance.push_duration_s", a.push_duration_s)?,
+            pull_duration_s: c.range(
+                "advance.pull_duration_s",
+                a.pull_duration_s,
+                MIN_MOVE_DURATION_S,
+                MAX_DURATION_S,
+            )?,
+            push_duration_s: c.range(
+                "advance.push_duration_s",
+                a.push_duration_s,
+                MIN_MOVE_DURATION_S,
+                MAX_DURATION_S,
+            )?,
             s_curve,
             group_size: a.group_size,
             shearer_speed_m_s: c.positive("advance.shearer_speed_m_s", a.shearer_speed_m_s)?,
@@ -657,7 +707,7 @@ impl FaceScenario {
             name: Some("rams".into()),
             description: String::new(),
             seed: raw.seed,
-            duration_s: raw.max_duration_s,
+            duration_s: max_duration_s,
             control_period_s: physics_dt_s,
             plant_substep_s: hydraulic_substep_s,
             computation_delay_samples: 0,
@@ -697,14 +747,12 @@ impl FaceScenario {
         let alignment = AlignmentConfig {
             enabled: a.enabled,
             tolerance_m: c.within("alignment.tolerance_m", a.tolerance_m, 1e-6, 0.05)?,
-            max_corrections: if a.max_corrections > 10 {
-                return Err(c.fail(
-                    "alignment.max_corrections",
-                    format!("must be 0 to 10 (got {})", a.max_corrections),
-                ));
-            } else {
-                a.max_corrections
-            },
+            max_corrections: c.count(
+                "alignment.max_corrections",
+                a.max_corrections,
+                0,
+                MAX_CORRECTIONS,
+            )?,
             correction_gain: c.within("alignment.correction_gain", a.correction_gain, 0.0, 1.0)?,
             approach_short_m: c.within(
                 "alignment.approach_short_m",
@@ -736,9 +784,9 @@ impl FaceScenario {
             supports: raw.supports,
             physics_dt_s,
             hydraulic_substep_s,
-            settle_s: c.non_negative("settle_s", raw.settle_s)?,
-            max_duration_s: c.positive("max_duration_s", raw.max_duration_s)?,
-            log_every_steps: raw.log_every_steps.max(1),
+            settle_s,
+            max_duration_s,
+            log_every_steps: log_every_steps.max(1),
             support_urdf: resolve(&raw.urdf.support),
             pan_urdf: resolve(&raw.urdf.pan),
             friction_mean,

@@ -32,6 +32,11 @@ impl CameraSpec {
                 v.len()
             ));
         };
+        if !v.iter().all(|x| x.is_finite()) || [ex, ey, ez] == [tx, ty, tz] {
+            return Err(format!(
+                "camera '{s}': the six numbers must be finite, the eye apart from the target"
+            ));
+        }
         Ok(Self {
             eye_m: [ex, ey, ez],
             target_m: [tx, ty, tz],

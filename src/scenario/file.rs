@@ -16,12 +16,14 @@ pub struct ScenarioFile {
     /// Seed of every random draw (sensor noise).
     #[serde(default = "default_seed")]
     pub seed: u64,
-    /// Simulated time [s].
+    /// Simulated time [s], up to [`super::MAX_DURATION_S`].
     pub duration_s: f64,
-    /// Control sample period [s].
+    /// Control sample period [s], [`super::MIN_CONTROL_PERIOD_S`] to
+    /// [`super::MAX_CONTROL_PERIOD_S`].
     #[serde(default = "default_control_period")]
     pub control_period_s: f64,
-    /// Plant integration sub-step [s].
+    /// Plant integration sub-step [s], [`super::MIN_SUBSTEP_S`] to [`super::MAX_SUBSTEP_S`]
+    /// and at most [`super::MAX_SUBSTEPS_PER_PERIOD`] per control period.
     #[serde(default = "default_substep")]
     pub plant_substep_s: f64,
     /// Computation delay: a command computed at sample k acts from sample k + d.

@@ -19,6 +19,36 @@ use file::{PlantSection, RocSection, ScenarioFile};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+/// Longest simulated time a run may ask for [s]: one day. The longest shipped runs are 1000 s;
+/// a face of 300 supports making the 20 cycles a face file allows takes some six hours.
+pub const MAX_DURATION_S: f64 = 86_400.0;
+/// Shortest control sample period [s] (100 kHz).
+pub const MIN_CONTROL_PERIOD_S: f64 = 1e-5;
+/// Longest control sample period [s] (10 Hz).
+pub const MAX_CONTROL_PERIOD_S: f64 = 0.1;
+/// Shortest plant integration sub-step [s].
+pub const MIN_SUBSTEP_S: f64 = 1e-6;
+/// Longest plant integration sub-step [s].
+pub const MAX_SUBSTEP_S: f64 = 0.01;
+/// Most plant sub-steps per control period (control_period_s / plant_substep_s): 10 000
+/// sub-steps of every cylinder between two samples is already some milliseconds of work per
+/// sample; a ratio of 10¹² (a 1e-15 s sub-step) would never finish a sample.
+pub const MAX_SUBSTEPS_PER_PERIOD: f64 = 10_000.0;
+/// Most cylinders of one scenario.
+pub const MAX_CYLINDERS: usize = 300;
+/// Longest computation delay [samples].
+pub const MAX_DELAY_SAMPLES: usize = 100;
+/// Most recorded cylinder-samples of a standalone run, (duration / period + 1) × cylinders. The
+/// recording holds 11 `f64` channels per cylinder and sample in memory until the run ends (and
+/// `timeseries.csv` some 17 bytes per value), so 10⁷ is ≈ 0.9 GB of memory and ≈ 1.9 GB of CSV:
+/// 2 cylinders at 1 kHz for 83 minutes, or at 200 Hz for 7 hours.
+pub const MAX_RECORDED_CYLINDER_SAMPLES: f64 = 1e7;
+/// Longest valve time constant, of the plant or the controller's model [s] (a servo valve's
+/// is milliseconds).
+pub const MAX_VALVE_TIME_CONSTANT_S: f64 = 10.0;
+/// Most internal steps of the differentiator per control sample.
+pub const MAX_HOD_SUBSTEPS: usize = 100;
+
 /// Why a scenario could not be read.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -152,29 +182,108 @@ impl Checker<'_> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(key, format!("must be a finite number > 0 (got {v})")))
+            Err(self.fail(
+                key,
+                format!("must be a finite number > 0 (got {})", show(v)),
+            ))
         }
     }
     pub(crate) fn non_negative(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(key, format!("must be a finite number ≥ 0 (got {v})")))
+            Err(self.fail(
+                key,
+                format!("must be a finite number ≥ 0 (got {})", show(v)),
+            ))
         }
     }
     pub(crate) fn finite(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.fail(key, format!("must be finite (got {v})")))
+            Err(self.fail(key, format!("must be finite (got {})", show(v))))
         }
     }
     pub(crate) fn within(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v > lo && v <= hi {
             Ok(v)
         } else {
-            Err(self.fail(key, format!("must be in ({lo}, {hi}] (got {v})")))
+            Err(self.fail(
+                key,
+                format!("must be in ({}, {}] (got {})", show(lo), show(hi), show(v)),
+            ))
         }
+    }
+    /// `v` in the closed range [lo, hi].
+    pub(crate) fn range(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(self.fail(
+                key,
+                format!("must be in [{}, {}] (got {})", show(lo), show(hi), show(v)),
+            ))
+        }
+    }
+    /// A count `n` from `lo` to `hi`.
+    pub(crate) fn count(
+        &self,
+        key: &str,
+        n: usize,
+        lo: usize,
+        hi: usize,
+    ) -> Result<usize, ScenarioError> {
+        if (lo..=hi).contains(&n) {
+            Ok(n)
+        } else {
+            Err(self.fail(key, format!("must be {lo} to {hi} (got {n})")))
+        }
+    }
+    /// A plant sub-step that fits its period: at most the period and at most
+    /// [`MAX_SUBSTEPS_PER_PERIOD`] of them in it (`period_key` names the period in messages).
+    pub(crate) fn substep(
+        &self,
+        key: &str,
+        substep_s: f64,
+        period_key: &str,
+        period_s: f64,
+    ) -> Result<f64, ScenarioError> {
+        let substep_s = self.range(key, substep_s, MIN_SUBSTEP_S, MAX_SUBSTEP_S)?;
+        if substep_s > period_s * (1.0 + 1e-9) {
+            return Err(self.fail(
+                key,
+                format!(
+                    "must not exceed {period_key} ({}) (got {})",
+                    show(period_s),
+                    show(substep_s)
+                ),
+            ));
+        }
+        let ratio = period_s / substep_s;
+        if ratio > MAX_SUBSTEPS_PER_PERIOD * (1.0 + 1e-9) {
+            return Err(self.fail(
+                key,
+                format!(
+                    "gives {} sub-steps per {period_key} ({}); at most \
+                     {MAX_SUBSTEPS_PER_PERIOD} (use a sub-step ≥ {})",
+                    show(ratio.round()),
+                    show(period_s),
+                    show(period_s / MAX_SUBSTEPS_PER_PERIOD)
+                ),
+            ));
+        }
+        Ok(substep_s)
+    }
+}
+
+/// `v` for a message: as written for everyday magnitudes, in exponent form for the very large
+/// and very small (`1e300`, not three hundred digits).
+pub(crate) fn show(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
@@ -214,30 +323,34 @@ impl Scenario {
 
     /// Parse and validate TOML text; `path` is used for messages and the default name.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        Self::validate(parse_toml(text, path)?, path)
+        let s = Self::validate(parse_toml(text, path)?, path)?;
+        check_recording(&Checker { path }, "duration_s", s.duration_s, &s)?;
+        Ok(s)
     }
 
     /// Validate an already parsed file (also used for the rams of a face scenario).
     pub(crate) fn validate(raw: ScenarioFile, path: &Path) -> Result<Self, ScenarioError> {
         let c = Checker { path };
-        let duration_s = c.positive("duration_s", raw.duration_s)?;
-        let control_period_s = c.within("control_period_s", raw.control_period_s, 0.0, 0.1)?;
-        let plant_substep_s = c.within("plant_substep_s", raw.plant_substep_s, 0.0, 0.01)?;
-        if plant_substep_s > control_period_s * (1.0 + 1e-9) {
-            return Err(c.fail(
-                "plant_substep_s",
-                format!("must not exceed control_period_s ({control_period_s})"),
-            ));
-        }
-        if raw.computation_delay_samples > 100 {
-            return Err(c.fail("computation_delay_samples", "must be ≤ 100"));
-        }
-        if raw.cylinders == 0 || raw.cylinders > 300 {
-            return Err(c.fail(
-                "cylinders",
-                format!("must be 1 to 300 (got {})", raw.cylinders),
-            ));
-        }
+        let duration_s = c.within("duration_s", raw.duration_s, 0.0, MAX_DURATION_S)?;
+        let control_period_s = c.range(
+            "control_period_s",
+            raw.control_period_s,
+            MIN_CONTROL_PERIOD_S,
+            MAX_CONTROL_PERIOD_S,
+        )?;
+        let plant_substep_s = c.substep(
+            "plant_substep_s",
+            raw.plant_substep_s,
+            "control_period_s",
+            control_period_s,
+        )?;
+        c.count(
+            "computation_delay_samples",
+            raw.computation_delay_samples,
+            0,
+            MAX_DELAY_SAMPLES,
+        )?;
+        c.count("cylinders", raw.cylinders, 1, MAX_CYLINDERS)?;
         let plant = plant_params(&c, &raw.plant, "plant")?;
         let sensor = SensorConfig {
             noise: match raw.sensor.noise.as_str() {
@@ -288,8 +401,13 @@ impl Scenario {
         let reference = PointToPoint::new(
             initial,
             stroke,
-            c.non_negative("reference.start_s", r.start_s)?,
-            c.positive("reference.duration_s", r.duration_s)?,
+            c.range("reference.start_s", r.start_s, 0.0, MAX_DURATION_S)?,
+            c.range(
+                "reference.duration_s",
+                r.duration_s,
+                MIN_CONTROL_PERIOD_S,
+                MAX_DURATION_S,
+            )?,
             shape,
         );
         let loads = loads(&c, &raw)?;
@@ -469,7 +587,14 @@ pub(crate) fn plant_params(
     set!(leakage_m3_per_s_pa, non_negative);
     set!(valve_gain_m3_per_s_v_sqrt_pa, positive);
     set!(command_limit_v, positive);
-    set!(valve_time_constant_s, non_negative);
+    if let Some(v) = s.valve_time_constant_s {
+        p.valve_time_constant_s = c.range(
+            &format!("{table}.valve_time_constant_s"),
+            v,
+            0.0,
+            MAX_VALVE_TIME_CONSTANT_S,
+        )?;
+    }
     set!(laminar_pressure_pa, positive);
     set!(stroke_min_m, finite);
     set!(stroke_max_m, finite);
@@ -497,6 +622,42 @@ pub(crate) fn plant_params(
         ));
     }
     Ok(p)
+}
+
+/// The recording of a standalone run of `duration_s` (named `key`) fits
+/// [`MAX_RECORDED_CYLINDER_SAMPLES`]. A face's rams are not checked: the face records every
+/// `log_every_steps` and streams its rows out.
+pub(crate) fn check_recording(
+    c: &Checker,
+    key: &str,
+    duration_s: f64,
+    s: &Scenario,
+) -> Result<(), ScenarioError> {
+    let samples = (duration_s / s.control_period_s).round() + 1.0;
+    let recorded = samples * s.cylinders as f64;
+    if recorded > MAX_RECORDED_CYLINDER_SAMPLES {
+        return Err(c.fail(
+            key,
+            format!(
+                "records {samples:.0} samples × {} cylinders = {recorded:.3e} cylinder-samples at \
+                 control_period_s {}; at most {MAX_RECORDED_CYLINDER_SAMPLES:e} (≈ 0.9 GB): \
+                 shorten the run, lengthen the period or split the cylinders",
+                s.cylinders, s.control_period_s
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl Scenario {
+    /// Whether a run of this scenario for `duration_s` (an override of its own duration, e.g.
+    /// `facetwin rig --duration-s`) keeps to [`MAX_DURATION_S`] and to the recording bound; the
+    /// error names `key`.
+    pub fn check_duration(&self, key: &str, duration_s: f64) -> Result<(), ScenarioError> {
+        let c = Checker { path: &self.source };
+        c.within(key, duration_s, 0.0, MAX_DURATION_S)?;
+        check_recording(&c, key, duration_s, self)
+    }
 }
 
 fn loads(c: &Checker, raw: &ScenarioFile) -> Result<Vec<FrictionLoad>, ScenarioError> {
@@ -549,7 +710,12 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
         r.model_valve_gain_scale,
     )?;
     if let Some(t) = r.model_valve_time_constant_s {
-        c.non_negative("controller.roc.model_valve_time_constant_s", t)?;
+        c.range(
+            "controller.roc.model_valve_time_constant_s",
+            t,
+            0.0,
+            MAX_VALVE_TIME_CONSTANT_S,
+        )?;
     }
     let h = &r.hod;
     if !(2..=crate::control::differentiator::MAX_ORDER).contains(&h.order) {
@@ -572,9 +738,12 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
         c.positive(&format!("controller.roc.hod.lambdas[{i}]"), *l)?;
     }
     c.positive("controller.roc.hod.lipschitz", h.lipschitz)?;
-    if h.substeps == 0 || h.substeps > 100 {
-        return Err(c.fail("controller.roc.hod.substeps", "must be 1 to 100"));
-    }
+    c.count(
+        "controller.roc.hod.substeps",
+        h.substeps,
+        1,
+        MAX_HOD_SUBSTEPS,
+    )?;
     if h.discretisation != "euler" && h.discretisation != "homogeneous" {
         return Err(c.fail(
             "controller.roc.hod.discretisation",

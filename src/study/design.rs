@@ -18,6 +18,25 @@ use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 
+/// How many cases [`cases`] makes (design points × replicates), without making them; `None`
+/// past `usize`.
+pub fn case_count(study: &Study) -> Option<usize> {
+    let points = if study.axes.is_empty() {
+        1
+    } else {
+        match study.method {
+            Method::Grid => study.axes.iter().try_fold(1usize, |n, a| {
+                n.checked_mul(match &a.range {
+                    AxisRange::Values(v) => v.len(),
+                    AxisRange::Range { steps, .. } => *steps,
+                })
+            })?,
+            Method::Random | Method::LatinHypercube => study.samples,
+        }
+    };
+    points.checked_mul(study.replicates)
+}
+
 /// Every case of `study`, in id order (id = point × replicates + replicate).
 pub fn cases(study: &Study) -> Vec<Case> {
     let points = points(study);

@@ -29,6 +29,17 @@ use crate::face::FaceScenario;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// Most seeds per design point.
+pub const MAX_REPLICATES: usize = 1000;
+/// Most design points of a random or Latin-hypercube design.
+pub const MAX_SAMPLES: usize = 100_000;
+/// Most cases of a study (design points × replicates), counted before any is made: at the
+/// 2.7 cases per minute of two cores on a 50-support face, 10⁶ cases are a week of a
+/// 500-core cluster; each case's scenario is validated when the study loads.
+pub const MAX_CASES: usize = 1_000_000;
+/// Largest magnitude of an integer axis' ends: integers above 2⁵³ are not exact as `f64`.
+pub const MAX_INTEGER_AXIS: f64 = 9_007_199_254_740_992.0;
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct StudyFile {
@@ -219,12 +230,12 @@ impl Study {
                 "applies to random and latin-hypercube designs only (a grid has every combination)",
             )),
             (Method::Grid, None) => 0,
-            (_, Some(n)) if (1..=100_000).contains(&n) => n,
+            (_, Some(n)) if (1..=MAX_SAMPLES).contains(&n) => n,
             (_, Some(n)) => {
                 return Err(invalid(
                     path,
                     "design.samples",
-                    format!("must be 1 to 100000 (got {n})"),
+                    format!("must be 1 to {MAX_SAMPLES} (got {n})"),
                 ))
             }
             (_, None) => {
@@ -235,11 +246,11 @@ impl Study {
                 ))
             }
         };
-        if raw.replicates == 0 || raw.replicates > 1000 {
+        if raw.replicates == 0 || raw.replicates > MAX_REPLICATES {
             return Err(invalid(
                 path,
                 "replicates",
-                format!("must be 1 to 1000 (got {})", raw.replicates),
+                format!("must be 1 to {MAX_REPLICATES} (got {})", raw.replicates),
             ));
         }
         let mut axes = Vec::with_capacity(raw.axis.len());
@@ -292,8 +303,25 @@ impl Study {
                             format!("must be finite and above min (got min {min}, max {max})"),
                         ));
                     }
+                    let integer = lo.is_integer() && hi.is_integer();
+                    if integer && (min.abs() > MAX_INTEGER_AXIS || max.abs() > MAX_INTEGER_AXIS) {
+                        return Err(invalid(
+                            path,
+                            &format!("{at}.max"),
+                            format!(
+                                "an integer range must lie within ±2^53 (got min {min}, max {max})"
+                            ),
+                        ));
+                    }
                     let steps = match (method, a.steps) {
-                        (Method::Grid, Some(s)) if s >= 2 => s,
+                        (Method::Grid, Some(s)) if (2..=MAX_CASES).contains(&s) => s,
+                        (Method::Grid, Some(s)) if s >= 2 => {
+                            return Err(invalid(
+                                path,
+                                &format!("{at}.steps"),
+                                format!("must be 2 to {MAX_CASES} (got {s})"),
+                            ))
+                        }
                         (Method::Grid, _) => {
                             return Err(invalid(
                                 path,
@@ -313,7 +341,7 @@ impl Study {
                     AxisRange::Range {
                         min,
                         max,
-                        integer: lo.is_integer() && hi.is_integer(),
+                        integer,
                         steps,
                     }
                 }
@@ -346,16 +374,27 @@ impl Study {
             axes,
             source: path.to_path_buf(),
         };
-        // Every case must be a valid face scenario: find out now, not an hour into the run.
-        let cases = super::design::cases(&study);
-        if cases.len() > 1_000_000 {
-            return Err(invalid(
-                path,
-                "axis",
-                format!("define {} cases (at most 1000000)", cases.len()),
-            ));
+        // Counted before the cases are made: a grid's product of axis lengths can be huge.
+        match super::design::case_count(&study) {
+            Some(n) if n <= MAX_CASES => {}
+            n => {
+                return Err(invalid(
+                    path,
+                    "axis",
+                    format!(
+                        "define {} cases (design points × replicates); at most {MAX_CASES}",
+                        n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string())
+                    ),
+                ))
+            }
         }
-        for case in &cases {
+        // Every case must be a valid face scenario: find out now, not an hour into the run.
+        // The replicates of a design point differ only in their seed, so the first one stands
+        // for all.
+        for case in super::design::cases(&study)
+            .iter()
+            .filter(|c| c.replicate == 0)
+        {
             study.scenario_checked(&base_value, case)?;
         }
         Ok(study)

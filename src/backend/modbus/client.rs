@@ -8,7 +8,11 @@
 //! - **write**: only while armed; the valve commands are encoded (quantised to counts) and
 //!   written in one request when the valve registers are contiguous, else one per valve.
 //! - **arm**: valves to 0 V, then the enable coil on. **disarm**: valves to 0 V, then the enable
-//!   coil off; if the connection is broken it reconnects once and tries again.
+//!   coil off; if the connection is broken it reconnects once and tries again. A backend that
+//!   was never armed writes nothing, ever: its disarm is a no-op (a monitor must not stop a
+//!   rig that another controller drives).
+//! - **e-stop**: fail-safe. A reply that carries no bit counts as pressed, as does the active
+//!   level; a failed read is a failed read (the loop trips on it).
 //!
 //! Timestamps are on the monotonic clock, seconds since the backend connected.
 
@@ -26,6 +30,8 @@ pub struct ModbusBackend {
     addr: SocketAddr,
     ctx: Option<sync::Context>,
     armed: bool,
+    /// Armed at least once: only then may disarm write the safe state.
+    ever_armed: bool,
     applied_v: Vec<f64>,
     blocks: Vec<(super::map::ReadBlock, Vec<u16>)>,
     write_words: Vec<u16>,
@@ -78,6 +84,7 @@ impl ModbusBackend {
             addr,
             ctx: None,
             armed: false,
+            ever_armed: false,
             applied_v: vec![0.0; n],
             blocks,
             write_words: Vec::new(),
@@ -222,6 +229,8 @@ impl Backend for ModbusBackend {
     }
 
     fn arm(&mut self) -> Result<(), BackendError> {
+        // From the first write on, disarm must write the safe state, even if arming fails.
+        self.ever_armed = true;
         let zeros = vec![0.0; self.map.cylinders()];
         self.write_valves(&zeros)?;
         self.write_enable(true)?;
@@ -231,6 +240,9 @@ impl Backend for ModbusBackend {
 
     fn disarm(&mut self) -> Result<(), BackendError> {
         self.armed = false;
+        if !self.ever_armed {
+            return Ok(());
+        }
         if self.safe_outputs().is_ok() {
             return Ok(());
         }
@@ -292,7 +304,8 @@ impl Backend for ModbusBackend {
                 Table::Coil => map_err(what, timeout_s, ctx.read_coils(e.bit.address, 1))?,
                 _ => map_err(what, timeout_s, ctx.read_discrete_inputs(e.bit.address, 1))?,
             };
-            r.estop_active = bits.first().is_some_and(|&b| b == e.active_when);
+            // No bit in the reply: pressed (fail-safe).
+            r.estop_active = bits.first().is_none_or(|&b| b == e.active_when);
         }
         Ok(())
     }

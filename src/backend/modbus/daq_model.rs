@@ -79,6 +79,9 @@ impl<B: Backend> Backend for DaqModel<B> {
     fn applied_v(&self, i: usize) -> f64 {
         self.inner.applied_v(i)
     }
+    fn accepted_v(&self, i: usize) -> f64 {
+        self.inner.accepted_v(i)
+    }
     fn truth(&self, i: usize, t_s: f64) -> Option<PlantTruth> {
         self.inner.truth(i, t_s)
     }

@@ -7,8 +7,18 @@
 //!   request is applied on arrival).
 //! - `freeze@T:I`: from T the position register of cylinder I (from 1) stops updating.
 //! - `disconnect@T`: at T the server closes every connection and stops listening.
+//!
+//! T and D are at most [`MAX_DURATION_S`] (a day), X at most [`MAX_REPLY_DELAY_S`].
 
+use super::map::MAX_TIMEOUT_S;
+use crate::scenario::MAX_CYLINDERS;
+use crate::scenario::MAX_DURATION_S;
 use std::str::FromStr;
+
+/// Longest extra reply delay a fault (or the emulator's `--latency-ms`) may add [s]: the
+/// longest reply timeout a channel map takes; a longer delay tests nothing more than a dropped
+/// reply (`drop@T`) does.
+pub const MAX_REPLY_DELAY_S: f64 = MAX_TIMEOUT_S;
 
 /// What goes wrong.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,16 +84,19 @@ impl FromStr for Fault {
         };
         let (kind, rest) = spec.split_once('@').ok_or_else(|| fail("missing `@T`"))?;
         let mut parts = rest.split(':');
-        let num = |s: Option<&str>, what: &str| -> Result<Option<f64>, FaultParseError> {
+        let num = |s: Option<&str>, what: &str, max: f64| -> Result<Option<f64>, FaultParseError> {
             match s {
                 None => Ok(None),
                 Some(s) => match s.parse::<f64>() {
-                    Ok(v) if v.is_finite() && v >= 0.0 => Ok(Some(v)),
-                    _ => Err(fail(&format!("{what} `{s}` is not a number ≥ 0"))),
+                    Ok(v) if v.is_finite() && (0.0..=max).contains(&v) => Ok(Some(v)),
+                    _ => Err(fail(&format!(
+                        "{what} `{s}` is not a number from 0 to {max} s"
+                    ))),
                 },
             }
         };
-        let at_s = num(parts.next(), "time")?.ok_or_else(|| fail("missing time"))?;
+        let at_s =
+            num(parts.next(), "time", MAX_DURATION_S)?.ok_or_else(|| fail("missing time"))?;
         let a = parts.next();
         let b = parts.next();
         if parts.next().is_some() {
@@ -91,17 +104,20 @@ impl FromStr for Fault {
         }
         let kind = match kind {
             "drop" if b.is_none() => FaultKind::Drop {
-                duration_s: num(a, "duration")?,
+                duration_s: num(a, "duration", MAX_DURATION_S)?,
             },
             "delay" => FaultKind::Delay {
-                delay_s: num(a, "delay")?.ok_or_else(|| fail("missing the delay X"))?,
-                duration_s: num(b, "duration")?,
+                delay_s: num(a, "delay", MAX_REPLY_DELAY_S)?
+                    .ok_or_else(|| fail("missing the delay X"))?,
+                duration_s: num(b, "duration", MAX_DURATION_S)?,
             },
             "freeze" if b.is_none() => {
                 let c = a
                     .and_then(|s| s.parse::<usize>().ok())
-                    .filter(|&c| c >= 1)
-                    .ok_or_else(|| fail("needs the cylinder number (from 1)"))?;
+                    .filter(|c| (1..=MAX_CYLINDERS).contains(c))
+                    .ok_or_else(|| {
+                        fail(&format!("needs the cylinder number (1 to {MAX_CYLINDERS})"))
+                    })?;
                 FaultKind::Freeze { cylinder: c }
             }
             "disconnect" if a.is_none() => FaultKind::Disconnect,

@@ -14,11 +14,25 @@ pub use super::map_file::{ChamberFile as Chamber, TableFile as Table, TypeFile a
 use super::map_file::{MapFile, PositionFile, PressureFile, ValveFile, WordOrderFile};
 use crate::backend::limits::ChannelLimits;
 use crate::backend::watchdog::WatchdogConfig;
+use crate::scenario::show;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The most registers one read request may ask for (Modbus: 125).
 pub const MAX_READ_REGISTERS: u16 = 125;
+/// Shortest loop period [s] (10 kHz): a Modbus TCP read and write take some 0.1 ms even over
+/// loopback.
+pub const MIN_PERIOD_S: f64 = 1e-4;
+/// Longest loop period [s] (10 Hz), the longest control period a scenario takes.
+pub const MAX_PERIOD_S: f64 = crate::scenario::MAX_CONTROL_PERIOD_S;
+/// Shortest reply or device timeout [s].
+pub const MIN_TIMEOUT_S: f64 = 1e-4;
+/// Longest reply or device timeout [s]: a rig whose device may stay silent longer than this is
+/// not under control.
+pub const MAX_TIMEOUT_S: f64 = 5.0;
+/// Most cycles of the stale and frozen-sensor checks (50 s at 200 Hz; a longer wait is no
+/// watchdog).
+pub const MAX_WATCHDOG_CYCLES: usize = 10_000;
 
 /// Why a channel map could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -277,11 +291,100 @@ pub struct ChannelMap {
     pub frozen_min_command_v: f64,
     /// Device-side output timeout [s] (the emulator honours it; a real DAQ should too).
     pub device_timeout_s: f64,
+    /// The loop's safety settings beyond the thresholds above.
+    pub safety: RigSafety,
     /// The sensor reads, one request per word table.
     pub read_blocks: Vec<ReadBlock>,
     /// Where it came from.
     pub source: PathBuf,
 }
+
+/// The `[watchdog]` settings of arming, overruns and the frozen-sensor check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigSafety {
+    /// Frozen-sensor window without pressure sensors [new conversions].
+    pub frozen_cycles_unmeasured: usize,
+    /// Motion band of the frozen check [m] (`None`: 3 counts of each position channel).
+    pub frozen_band_m: Option<f64>,
+    /// Stall pressure as a fraction of each chamber's `max_pa` [-].
+    pub stall_pressure_fraction: f64,
+    /// Periods in a row that may overrun before a trip (0 = off).
+    pub max_overruns: usize,
+    /// Largest |rod − reference start| at arming [m].
+    pub max_start_offset_m: f64,
+    /// Arming ramp [s] (0 = none).
+    pub arming_ramp_s: f64,
+}
+
+/// Ranges of the safety settings (checked at load, named by key in the error).
+const MAX_OVERRUNS_LIMIT: usize = 100_000;
+const MAX_START_OFFSET_LIMIT_M: f64 = 1.0;
+const ARMING_RAMP_LIMIT_S: f64 = 60.0;
+const FROZEN_CYCLES_LIMIT: usize = 1_000_000;
+
+impl RigSafety {
+    fn check(c: &Checker<'_>, w: &super::map_file::WatchdogFile) -> Result<Self, MapError> {
+        let unmeasured = w
+            .frozen_cycles_unmeasured
+            .unwrap_or_else(|| w.frozen_cycles.saturating_mul(4));
+        if unmeasured > FROZEN_CYCLES_LIMIT {
+            return Err(c.fail(
+                "watchdog.frozen_cycles_unmeasured",
+                format!("must be at most {FROZEN_CYCLES_LIMIT} (got {unmeasured})"),
+            ));
+        }
+        if let Some(b) = w.frozen_band_m {
+            if !(b.is_finite() && b > 0.0 && b <= 1.0) {
+                return Err(c.fail(
+                    "watchdog.frozen_band_m",
+                    format!("must be in (0, 1] m (got {b})"),
+                ));
+            }
+        }
+        let f = w.stall_pressure_fraction;
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(c.fail(
+                "watchdog.stall_pressure_fraction",
+                format!("must be in (0, 1] (got {f})"),
+            ));
+        }
+        if w.max_overruns > MAX_OVERRUNS_LIMIT {
+            return Err(c.fail(
+                "watchdog.max_overruns",
+                format!(
+                    "must be at most {MAX_OVERRUNS_LIMIT} (got {})",
+                    w.max_overruns
+                ),
+            ));
+        }
+        let o = w.max_start_offset_m;
+        if !(o.is_finite() && o > 0.0 && o <= MAX_START_OFFSET_LIMIT_M) {
+            return Err(c.fail(
+                "watchdog.max_start_offset_m",
+                format!("must be in (0, {MAX_START_OFFSET_LIMIT_M}] m (got {o})"),
+            ));
+        }
+        let r = w.arming_ramp_s;
+        if !(r.is_finite() && (0.0..=ARMING_RAMP_LIMIT_S).contains(&r)) {
+            return Err(c.fail(
+                "watchdog.arming_ramp_s",
+                format!("must be in [0, {ARMING_RAMP_LIMIT_S}] s (got {r})"),
+            ));
+        }
+        Ok(Self {
+            frozen_cycles_unmeasured: unmeasured,
+            frozen_band_m: w.frozen_band_m,
+            stall_pressure_fraction: f,
+            max_overruns: w.max_overruns,
+            max_start_offset_m: o,
+            arming_ramp_s: r,
+        })
+    }
+}
+
+/// The frozen band where none is given: 3 counts of the channel (10 µm for a float channel).
+const FROZEN_BAND_COUNTS: f64 = 3.0;
+const FROZEN_BAND_FLOAT_M: f64 = 10e-6;
 
 struct Checker<'a> {
     path: &'a Path,
@@ -302,7 +405,28 @@ impl Checker<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.fail(key, format!("must be finite (got {v})")))
+            Err(self.fail(key, format!("must be finite (got {})", show(v))))
+        }
+    }
+
+    /// `v` in the closed range [lo, hi].
+    fn range(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, MapError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(v)
+        } else {
+            Err(self.fail(
+                key,
+                format!("must be in [{}, {}] (got {})", show(lo), show(hi), show(v)),
+            ))
+        }
+    }
+
+    /// A count `n` from 0 to `hi`.
+    fn count(&self, key: &str, n: usize, hi: usize) -> Result<usize, MapError> {
+        if n <= hi {
+            Ok(n)
+        } else {
+            Err(self.fail(key, format!("must be 0 to {hi} (got {n})")))
         }
     }
 
@@ -310,7 +434,10 @@ impl Checker<'_> {
         if v.is_finite() && v != 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(key, format!("must be finite and non-zero (got {v})")))
+            Err(self.fail(
+                key,
+                format!("must be finite and non-zero (got {})", show(v)),
+            ))
         }
     }
 
@@ -320,7 +447,11 @@ impl Checker<'_> {
         } else {
             Err(self.fail(
                 key,
-                format!("needs min < max, both finite (got {lo} and {hi})"),
+                format!(
+                    "needs min < max, both finite (got {} and {})",
+                    show(lo),
+                    show(hi)
+                ),
             ))
         }
     }
@@ -333,14 +464,15 @@ impl Checker<'_> {
         address: u32,
         width: u16,
     ) -> Result<u16, MapError> {
-        let end = address + u32::from(width);
+        // In u64: an address near u32::MAX must not wrap round to a small end.
+        let end = u64::from(address) + u64::from(width);
         if end > 65_536 {
             return Err(self.fail(
                 &format!("{key}.address"),
                 format!("{address} (+{width} registers) is past the last Modbus address 65535"),
             ));
         }
-        for a in address..end {
+        for a in u64::from(address)..end {
             let a = a as u16;
             if let Some(other) = self.used.get(&(table, a)) {
                 return Err(self.fail(
@@ -439,15 +571,13 @@ impl ChannelMap {
                 ),
             ));
         }
-        if !(raw.period_s.is_finite() && raw.period_s > 0.0) {
-            return Err(c.fail("period_s", format!("must be > 0 (got {})", raw.period_s)));
-        }
-        if !(raw.read_timeout_s.is_finite() && raw.read_timeout_s > 0.0) {
-            return Err(c.fail(
-                "read_timeout_s",
-                format!("must be > 0 (got {})", raw.read_timeout_s),
-            ));
-        }
+        let period_s = c.range("period_s", raw.period_s, MIN_PERIOD_S, MAX_PERIOD_S)?;
+        let read_timeout_s = c.range(
+            "read_timeout_s",
+            raw.read_timeout_s,
+            MIN_TIMEOUT_S,
+            MAX_TIMEOUT_S,
+        )?;
         let positions = raw
             .position
             .iter()
@@ -479,11 +609,29 @@ impl ChannelMap {
             None => None,
         };
         let w = &raw.watchdog;
+        c.count("watchdog.stale_cycles", w.stale_cycles, MAX_WATCHDOG_CYCLES)?;
+        c.count(
+            "watchdog.frozen_cycles",
+            w.frozen_cycles,
+            MAX_WATCHDOG_CYCLES,
+        )?;
         c.finite("watchdog.frozen_min_command_v", w.frozen_min_command_v)?;
-        if !(w.device_timeout_s.is_finite() && w.device_timeout_s > 0.0) {
+        let safety = RigSafety::check(&c, w)?;
+        let device_timeout_s = c.range(
+            "watchdog.device_timeout_s",
+            w.device_timeout_s,
+            MIN_TIMEOUT_S,
+            MAX_TIMEOUT_S,
+        )?;
+        if device_timeout_s < period_s {
             return Err(c.fail(
                 "watchdog.device_timeout_s",
-                format!("must be > 0 (got {})", w.device_timeout_s),
+                format!(
+                    "must be at least period_s ({}) (got {}): the device would zero its \
+                     outputs between two writes",
+                    show(period_s),
+                    show(device_timeout_s)
+                ),
             ));
         }
         let mut map = Self {
@@ -497,8 +645,8 @@ impl ChannelMap {
                 WordOrderFile::HighFirst => WordOrder::HighFirst,
                 WordOrderFile::LowFirst => WordOrder::LowFirst,
             },
-            period_s: raw.period_s,
-            read_timeout_s: raw.read_timeout_s,
+            period_s,
+            read_timeout_s,
             positions,
             pressures,
             valves,
@@ -508,7 +656,8 @@ impl ChannelMap {
             stale_cycles: w.stale_cycles,
             frozen_cycles: w.frozen_cycles,
             frozen_min_command_v: w.frozen_min_command_v,
-            device_timeout_s: w.device_timeout_s,
+            device_timeout_s,
+            safety,
             read_blocks: Vec::new(),
             source: path.to_path_buf(),
         };
@@ -579,7 +728,30 @@ impl ChannelMap {
                 .collect(),
             stale_cycles: self.stale_cycles,
             frozen_cycles: self.frozen_cycles,
+            frozen_cycles_unmeasured: self.safety.frozen_cycles_unmeasured,
             frozen_min_command_v: self.frozen_min_command_v,
+            frozen_band_m: (0..self.cylinders())
+                .map(|i| {
+                    self.safety.frozen_band_m.unwrap_or_else(|| {
+                        let step = self.position_step_m(i);
+                        if step > 0.0 {
+                            FROZEN_BAND_COUNTS * step
+                        } else {
+                            FROZEN_BAND_FLOAT_M
+                        }
+                    })
+                })
+                .collect(),
+            stall_pressure_pa: self
+                .pressures
+                .iter()
+                .map(|p| {
+                    p.as_ref()
+                        .map(|p| self.safety.stall_pressure_fraction * p.max_pa)
+                })
+                .collect(),
+            max_overruns: self.safety.max_overruns,
+            max_start_offset_m: self.safety.max_start_offset_m,
         }
     }
 

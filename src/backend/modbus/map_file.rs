@@ -19,10 +19,11 @@ pub struct MapFile {
     /// Order of the two registers of a 32-bit value.
     #[serde(default)]
     pub word_order: WordOrderFile,
-    /// Loop period [s].
+    /// Loop period [s], [`super::map::MIN_PERIOD_S`] to [`super::map::MAX_PERIOD_S`].
     #[serde(default = "default_period")]
     pub period_s: f64,
-    /// Per-request reply timeout [s].
+    /// Per-request reply timeout [s], [`super::map::MIN_TIMEOUT_S`] to
+    /// [`super::map::MAX_TIMEOUT_S`].
     #[serde(default = "default_timeout")]
     pub read_timeout_s: f64,
     /// One per cylinder, in cylinder order.
@@ -245,6 +246,26 @@ pub struct WatchdogFile {
     /// The device forces its outputs safe when no valve write arrives for this long [s].
     #[serde(default = "default_device_timeout")]
     pub device_timeout_s: f64,
+    /// The frozen-sensor window without pressure sensors [new conversions] (default: 4 ×
+    /// `frozen_cycles`).
+    #[serde(default)]
+    pub frozen_cycles_unmeasured: Option<usize>,
+    /// Motion band of the frozen check [m] (default: 3 counts of each position channel).
+    #[serde(default)]
+    pub frozen_band_m: Option<f64>,
+    /// A driven chamber at or above this fraction of its `max_pa` counts as stalled [-].
+    #[serde(default = "default_stall_fraction")]
+    pub stall_pressure_fraction: f64,
+    /// Control periods in a row that may overrun before a trip (0 = off).
+    #[serde(default = "default_max_overruns")]
+    pub max_overruns: usize,
+    /// Largest |rod − reference start| at arming [m].
+    #[serde(default = "default_max_start_offset")]
+    pub max_start_offset_m: f64,
+    /// After arming the command rises within a ramp from 0 to its limit over this long [s]
+    /// (0 = no ramp).
+    #[serde(default = "default_arming_ramp")]
+    pub arming_ramp_s: f64,
 }
 
 impl Default for WatchdogFile {
@@ -254,8 +275,30 @@ impl Default for WatchdogFile {
             frozen_cycles: default_frozen(),
             frozen_min_command_v: default_frozen_v(),
             device_timeout_s: default_device_timeout(),
+            frozen_cycles_unmeasured: None,
+            frozen_band_m: None,
+            stall_pressure_fraction: default_stall_fraction(),
+            max_overruns: default_max_overruns(),
+            max_start_offset_m: default_max_start_offset(),
+            arming_ramp_s: default_arming_ramp(),
         }
     }
+}
+
+fn default_stall_fraction() -> f64 {
+    0.8
+}
+/// 50 periods (250 ms at 200 Hz): longer than the longest scheduling stall measured on a
+/// shared 2-core machine (196 ms, 39 periods); meanwhile the DAQ's own output timeout has
+/// zeroed the valves (see the README's safety section for the measurements).
+fn default_max_overruns() -> usize {
+    50
+}
+fn default_max_start_offset() -> f64 {
+    0.002
+}
+fn default_arming_ramp() -> f64 {
+    0.1
 }
 
 fn default_stale() -> usize {
