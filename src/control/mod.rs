@@ -4,6 +4,7 @@
 //! (measure → **control** → actuate → integrate → record).
 
 pub mod differentiator;
+pub mod group;
 pub mod model;
 pub mod pi;
 pub mod rbf;
@@ -13,6 +14,7 @@ use crate::reference::ReferenceSample;
 use serde::Serialize;
 
 pub use differentiator::{Discretisation, LevantDifferentiator};
+pub use group::{ControlGroup, Demands};
 pub use model::NominalModel;
 pub use pi::{PiConfig, PiController};
 pub use rbf::{RbfConfig, RbfNetwork};

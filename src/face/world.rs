@@ -104,6 +104,17 @@ pub struct SupportBodies {
     pub grip: ImpulseJointHandle,
 }
 
+/// One of the conveyor's drive frames at a gate end: a kinematic body moved with the snake.
+#[derive(Debug, Clone, Copy)]
+pub struct DriveFrame {
+    /// The body.
+    pub body: RigidBodyHandle,
+    /// Its y along the face [m].
+    pub y_m: f64,
+    /// Its x as built (towards the coal) [m].
+    pub x0_m: f64,
+}
+
 /// The built face.
 pub struct FaceWorld {
     /// The rapier world.
@@ -112,7 +123,9 @@ pub struct FaceWorld {
     pub supports: Vec<SupportBodies>,
     /// The conveyor's drive frames at the two gate ends (kinematic, advanced with the snake),
     /// each with its y along the face and its starting x [m].
-    pub drive_frames: [(RigidBodyHandle, f64, f64); 2],
+    pub drive_frames: [DriveFrame; 2],
+    /// Mass of one support, the sum of its URDF links' masses (its pan not included) [kg].
+    pub support_mass_kg: f64,
     /// A body that was simulated has been frozen since the last step (see [`FaceWorld::step`]).
     frozen_since_step: bool,
 }
@@ -382,7 +395,19 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     Ok(FaceWorld {
         world,
         supports,
-        drive_frames: [(head, y_head, pan_x), (tail, y_tail, pan_x)],
+        drive_frames: [
+            DriveFrame {
+                body: head,
+                y_m: y_head,
+                x0_m: pan_x,
+            },
+            DriveFrame {
+                body: tail,
+                y_m: y_tail,
+                x0_m: pan_x,
+            },
+        ],
+        support_mass_kg: support_model.total_mass_kg(),
         frozen_since_step: false,
     })
 }
@@ -512,10 +537,10 @@ impl FaceWorld {
 
     /// Move the drive frames to x0 + `advance_m(y)` for the coming step.
     pub fn move_drive_frames(&mut self, advance_m: impl Fn(f64) -> f64) {
-        for (h, y, x0) in self.drive_frames {
-            let b = &mut self.world.bodies[h];
+        for f in self.drive_frames {
+            let b = &mut self.world.bodies[f.body];
             let mut p = *b.position();
-            p.translation.x = (x0 + advance_m(y)) as f32;
+            p.translation.x = (f.x0_m + advance_m(f.y_m)) as f32;
             b.set_next_kinematic_position(p);
         }
     }

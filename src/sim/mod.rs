@@ -8,8 +8,9 @@
 //! **check** (the watchdog, on hardware: readings, overruns; at the first sample of an armed
 //! run also the start, which arms the backend only when the rod is where the reference
 //! starts) →
-//! **control** (each cylinder's controller, with its neighbours' estimates from the previous
-//! sample; the arming ramp bounds the command) → **actuate** ([`Backend::write`], only while
+//! **control** ([`ControlGroup`]: each cylinder's controller, with its neighbours' estimates
+//! from the previous sample by the group's one neighbour rule; the arming ramp bounds the
+//! command) → **actuate** ([`Backend::write`], only while
 //! armed; then the command as the device took it goes back to the controllers) → **record** →
 //! **integrate** ([`Backend::advance`]: the plant over T in sub-steps; nothing on hardware).
 //!
@@ -26,7 +27,8 @@ pub mod record;
 use crate::backend::{
     Backend, Pacer, PlantBackend, Readings, SimulatedClock, TripReason, Watchdog,
 };
-use crate::control::{ControlInput, ControlOutput, Controller, TrackingEstimate};
+use crate::control::group::ControlGroup;
+use crate::control::{ControlOutput, Controller};
 use crate::reference::PointToPoint;
 use crate::scenario::Scenario;
 pub use record::{CylinderTrace, NoSink, Recording, SampleSink};
@@ -157,60 +159,6 @@ impl Drop for ArmGuard<'_> {
     }
 }
 
-/// Per-run state of the control phase.
-struct ControlState {
-    shared: Vec<TrackingEstimate>,
-    previous: Vec<TrackingEstimate>,
-    neighbours: Vec<TrackingEstimate>,
-    outputs: Vec<ControlOutput>,
-    commands_v: Vec<f64>,
-}
-
-impl ControlState {
-    fn new(n: usize) -> Self {
-        Self {
-            shared: vec![TrackingEstimate::default(); n],
-            previous: vec![TrackingEstimate::default(); n],
-            neighbours: Vec::with_capacity(2),
-            outputs: vec![ControlOutput::default(); n],
-            commands_v: vec![0.0; n],
-        }
-    }
-
-    /// The **control** phase: every controller on its reading, with its index neighbours'
-    /// estimates of the previous sample; the commands within `envelope_v`.
-    fn step(
-        &mut self,
-        settings: &LoopSettings,
-        controllers: &mut [Box<dyn Controller>],
-        readings: &Readings,
-        t_s: f64,
-        envelope_v: f64,
-    ) {
-        let n = self.commands_v.len();
-        std::mem::swap(&mut self.previous, &mut self.shared);
-        for i in 0..n {
-            self.neighbours.clear();
-            if i > 0 {
-                self.neighbours.push(self.previous[i - 1]);
-            }
-            if i + 1 < n {
-                self.neighbours.push(self.previous[i + 1]);
-            }
-            let ctl = &mut controllers[i];
-            let out = ctl.update(&ControlInput {
-                t_s,
-                measured_position_m: readings.positions_m[i],
-                reference: settings.reference.sample(t_s + ctl.reference_lead_s()),
-                neighbours: &self.neighbours,
-            });
-            self.shared[i] = out.tracking;
-            self.commands_v[i] = out.command_v.clamp(-envelope_v, envelope_v);
-            self.outputs[i] = out;
-        }
-    }
-}
-
 /// The arming ramp's bound on |u| at `t_s`, armed at `armed_at_s` [V].
 fn arming_envelope_v(settings: &LoopSettings, armed_at_s: f64, t_s: f64) -> f64 {
     if settings.arming_ramp_s > 0.0 {
@@ -258,158 +206,225 @@ pub fn run_loop(
     mut watchdog: Option<&mut Watchdog>,
     sink: &mut dyn SampleSink,
 ) -> LoopOutcome {
-    let n = backend.cylinders().min(controllers.len());
-    let period_s = settings.period_s;
-    let samples = settings.samples;
     for c in controllers.iter_mut() {
         c.reset(settings.initial_position_m);
     }
-    let mut guard = ArmGuard {
-        backend,
-        armed: false,
-    };
-    let mut readings = Readings::new(n);
-    let mut ctl = ControlState::new(n);
-    let mut last_applied_v = vec![0.0; n];
-    let mut rec = Recording::with_capacity(n, samples, settings.command_limit_v);
-    let (mut trip, mut ever_armed) = (None, false);
-    let (mut overruns, mut skipped_samples, mut overruns_in_a_row) = (0, 0, 0);
-    let mut armed_at_s = 0.0;
-
+    let mut run = LoopRun::new(settings, backend, controllers.len());
     pacer.start();
     let mut k = 0;
-    while k < samples {
-        // wait
-        let wake = pacer.wait_for(k);
-        let skipped = wake.slot.saturating_sub(k).min(samples - k);
-        if skipped > 0 {
-            skipped_samples += skipped;
-            overruns_in_a_row += skipped;
-            for c in controllers.iter_mut() {
-                c.skip(skipped);
-            }
-            // The valves held their commands over the missed periods (a no-op on hardware,
-            // where that time has passed).
-            if let Err(e) = guard
-                .backend
-                .advance(k as f64 * period_s, skipped as f64 * period_s)
-            {
-                trip = Some(Trip {
-                    sample: k,
-                    t_s: k as f64 * period_s,
-                    reason: TripReason::ReadFailed(e.to_string()),
-                });
+    while k < settings.samples {
+        match run.cycle(k, controllers, pacer, watchdog.as_deref_mut(), sink) {
+            Ok(next) => k = next,
+            Err(trip) => {
+                run.trip = Some(trip);
                 break;
             }
         }
-        k += skipped;
-        if k >= samples {
-            break;
+    }
+    run.finish()
+}
+
+/// The state of one run of the loop.
+struct LoopRun<'a> {
+    settings: &'a LoopSettings,
+    guard: ArmGuard<'a>,
+    readings: Readings,
+    ctl: ControlGroup,
+    /// The commands applied in the last sample, for the watchdog (0 V while unarmed) [V].
+    last_applied_v: Vec<f64>,
+    rec: Recording,
+    trip: Option<Trip>,
+    ever_armed: bool,
+    overruns: usize,
+    skipped_samples: usize,
+    overruns_in_a_row: usize,
+    /// When the outputs were armed [s].
+    armed_at_s: f64,
+}
+
+impl<'a> LoopRun<'a> {
+    fn new(settings: &'a LoopSettings, backend: &'a mut dyn Backend, controllers: usize) -> Self {
+        let n = backend.cylinders().min(controllers);
+        Self {
+            settings,
+            guard: ArmGuard {
+                backend,
+                armed: false,
+            },
+            readings: Readings::new(n),
+            ctl: ControlGroup::new(n),
+            last_applied_v: vec![0.0; n],
+            rec: Recording::with_capacity(n, settings.samples, settings.command_limit_v),
+            trip: None,
+            ever_armed: false,
+            overruns: 0,
+            skipped_samples: 0,
+            overruns_in_a_row: 0,
+            armed_at_s: 0.0,
+        }
+    }
+
+    /// One cycle from sample `k` (or the first sample whose period has not passed yet): wait,
+    /// measure, check, control, actuate, record, integrate. The next sample, or the trip.
+    fn cycle(
+        &mut self,
+        k: usize,
+        controllers: &mut [Box<dyn Controller>],
+        pacer: &mut dyn Pacer,
+        mut watchdog: Option<&mut Watchdog>,
+        sink: &mut dyn SampleSink,
+    ) -> Result<usize, Trip> {
+        let period_s = self.settings.period_s;
+        // wait
+        let wake = pacer.wait_for(k);
+        let skipped = wake.slot.saturating_sub(k).min(self.settings.samples - k);
+        self.skip(k, skipped, controllers)?;
+        let k = k + skipped;
+        if k >= self.settings.samples {
+            return Ok(k);
         }
         let t_s = k as f64 * period_s;
         let read_start_s = pacer.now_s();
-        let fail = move |reason| {
-            Some(Trip {
-                sample: k,
-                t_s,
-                reason,
-            })
+        let fail = |reason| Trip {
+            sample: k,
+            t_s,
+            reason,
         };
         // measure
-        if let Err(e) = guard.backend.read(t_s, &mut readings) {
-            trip = fail(TripReason::ReadFailed(e.to_string()));
-            break;
-        }
+        self.guard
+            .backend
+            .read(t_s, &mut self.readings)
+            .map_err(|e| fail(TripReason::ReadFailed(e.to_string())))?;
         // check
         if let Some(w) = watchdog.as_deref_mut() {
-            let checked = w
-                .check(&readings, &last_applied_v)
-                .and_then(|()| w.check_overruns(overruns_in_a_row));
-            if let Err(reason) = checked {
-                trip = fail(reason);
-                break;
-            }
+            w.check(&self.readings, &self.last_applied_v)
+                .and_then(|()| w.check_overruns(self.overruns_in_a_row))
+                .map_err(fail)?;
         }
-        if rec.time_s.is_empty() {
+        if self.rec.time_s.is_empty() {
             let started = start(
-                settings,
-                &mut guard,
+                self.settings,
+                &mut self.guard,
                 controllers,
-                watchdog.as_deref_mut(),
-                &readings,
+                watchdog,
+                &self.readings,
             );
-            ever_armed = guard.armed;
-            armed_at_s = t_s;
-            if let Err(reason) = started {
-                trip = fail(reason);
-                break;
-            }
+            self.ever_armed = self.guard.armed;
+            self.armed_at_s = t_s;
+            started.map_err(fail)?;
         }
         // control
-        ctl.step(
-            settings,
+        let readings = &self.readings;
+        self.ctl.step(
             controllers,
-            &readings,
+            &self.settings.reference,
+            |i| readings.positions_m[i],
             t_s,
-            arming_envelope_v(settings, armed_at_s, t_s),
+            arming_envelope_v(self.settings, self.armed_at_s, t_s),
         );
         // actuate
-        let mut write_done_s = None;
-        if guard.armed {
-            if let Err(e) = guard.backend.write(&ctl.commands_v) {
-                trip = fail(TripReason::WriteFailed(e.to_string()));
-                break;
-            }
-            write_done_s = Some(pacer.now_s());
-            for (i, c) in controllers.iter_mut().enumerate().take(n) {
-                c.observe_applied(guard.backend.accepted_v(i));
-            }
-        }
+        let write_done_s = self.actuate(controllers, pacer).map_err(fail)?;
         // record
-        record_sample(
-            &mut rec,
-            settings,
-            &*guard.backend,
-            &readings,
-            &ctl.outputs,
-            t_s,
-        );
-        sink.sample(&rec, rec.time_s.len() - 1);
-        for (i, u) in last_applied_v.iter_mut().enumerate() {
-            *u = if guard.armed {
-                guard.backend.applied_v(i)
-            } else {
-                0.0
-            };
-        }
+        self.record(t_s, sink);
         // integrate
-        if k + 1 < samples {
-            if let Err(e) = guard.backend.advance(t_s, period_s) {
-                trip = Some(Trip {
+        if k + 1 < self.settings.samples {
+            self.guard
+                .backend
+                .advance(t_s, period_s)
+                .map_err(|e| Trip {
                     sample: k + 1,
                     t_s: t_s + period_s,
                     reason: TripReason::ReadFailed(e.to_string()),
-                });
-                break;
-            }
+                })?;
         }
-        let overran = pacer.end_cycle(k, wake.wake_s, read_start_s, write_done_s, skipped);
-        if overran {
-            overruns += 1;
-            overruns_in_a_row += 1;
+        if pacer.end_cycle(k, wake.wake_s, read_start_s, write_done_s, skipped) {
+            self.overruns += 1;
+            self.overruns_in_a_row += 1;
         } else {
-            overruns_in_a_row = 0;
+            self.overruns_in_a_row = 0;
         }
-        k += 1;
+        Ok(k + 1)
     }
-    let disarm_error = guard.disarm();
-    LoopOutcome {
-        recording: rec,
-        trip,
-        disarm_error,
-        armed: ever_armed,
-        overruns,
-        skipped_samples,
+
+    /// `skipped` samples from `k` were missed: the controllers are told and the backend
+    /// advances over them with the valves holding their commands (a no-op on hardware, where
+    /// that time has passed).
+    fn skip(
+        &mut self,
+        k: usize,
+        skipped: usize,
+        controllers: &mut [Box<dyn Controller>],
+    ) -> Result<(), Trip> {
+        if skipped == 0 {
+            return Ok(());
+        }
+        self.skipped_samples += skipped;
+        self.overruns_in_a_row += skipped;
+        for c in controllers.iter_mut() {
+            c.skip(skipped);
+        }
+        let (t_s, period_s) = (k as f64 * self.settings.period_s, self.settings.period_s);
+        self.guard
+            .backend
+            .advance(t_s, skipped as f64 * period_s)
+            .map_err(|e| Trip {
+                sample: k,
+                t_s,
+                reason: TripReason::ReadFailed(e.to_string()),
+            })
+    }
+
+    /// The **actuate** phase: while armed, write the commands and tell the controllers what
+    /// the device took. When the write finished, if anything was written [s].
+    fn actuate(
+        &mut self,
+        controllers: &mut [Box<dyn Controller>],
+        pacer: &mut dyn Pacer,
+    ) -> Result<Option<f64>, TripReason> {
+        if !self.guard.armed {
+            return Ok(None);
+        }
+        self.guard
+            .backend
+            .write(&self.ctl.commands_v)
+            .map_err(|e| TripReason::WriteFailed(e.to_string()))?;
+        let done_s = pacer.now_s();
+        let n = self.ctl.commands_v.len();
+        for (i, c) in controllers.iter_mut().enumerate().take(n) {
+            c.observe_applied(self.guard.backend.accepted_v(i));
+        }
+        Ok(Some(done_s))
+    }
+
+    /// The **record** phase, and the applied commands for the next check.
+    fn record(&mut self, t_s: f64, sink: &mut dyn SampleSink) {
+        let backend = &*self.guard.backend;
+        record_sample(
+            &mut self.rec,
+            self.settings,
+            backend,
+            &self.readings,
+            &self.ctl.outputs,
+            t_s,
+        );
+        sink.sample(&self.rec, self.rec.time_s.len() - 1);
+        let armed = self.guard.armed;
+        for (i, u) in self.last_applied_v.iter_mut().enumerate() {
+            *u = if armed { backend.applied_v(i) } else { 0.0 };
+        }
+    }
+
+    /// Drive the outputs safe where they were armed, and the outcome.
+    fn finish(mut self) -> LoopOutcome {
+        let disarm_error = self.guard.disarm();
+        LoopOutcome {
+            recording: std::mem::take(&mut self.rec),
+            trip: self.trip.take(),
+            disarm_error,
+            armed: self.ever_armed,
+            overruns: self.overruns,
+            skipped_samples: self.skipped_samples,
+        }
     }
 }
 

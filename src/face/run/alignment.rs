@@ -1,0 +1,110 @@
+//! Face alignment (the **sequence** phase's survey and correction moves): at the end of a pull
+//! or a push, the surveyed base or pan [m] against its line, one step on per cycle, and a
+//! correction move of the ram where it falls short (see
+//! [`crate::face::config::AlignmentConfig`]).
+
+use super::{FaceSim, MOVE_SETTLE_S};
+use crate::face::cycle::Phase;
+use rand::Rng;
+
+/// What the face alignment wants of a support at the end of its pull or push.
+enum Correction {
+    /// Nothing: on its line, out of corrections, or alignment off.
+    None,
+    /// A neighbour is making its correction move.
+    Wait,
+    /// A correction move of `correction_gain` × the surveyed shortfall [m] (the base's or
+    /// the pan's, > 0 when short of its line).
+    Move(f64),
+}
+
+impl FaceSim {
+    /// The survey of support `i`: (base x, pan x) [m] with the alignment's noise.
+    pub(super) fn survey(&mut self, i: usize) -> (f64, f64) {
+        let s = self.sample(i);
+        let e = self.cfg.alignment.survey_noise_m;
+        if e > 0.0 {
+            let db = self.survey_rng.random_range(-e..=e);
+            let dp = self.survey_rng.random_range(-e..=e);
+            (s.base_x_m + db, s.pan_x_m + dp)
+        } else {
+            (s.base_x_m, s.pan_x_m)
+        }
+    }
+
+    /// Where support `i`'s base and pan belong at the end of the current cycle: the line the
+    /// face was built on, one step on per cycle [m].
+    pub(super) fn alignment_target(&self, i: usize) -> (f64, f64) {
+        let on = (self.sequencer.cycles_done + 1) as f64 * self.cfg.advance.step_m;
+        let (base, pan) = self.alignment_home[i];
+        (base + on, pan + on)
+    }
+
+    /// At the end of a pull (`pan` false) or a push (`pan` true): whether the alignment wants a
+    /// correction move of support `i` (module doc of [`crate::face::config::AlignmentConfig`]).
+    fn alignment_correction(&mut self, i: usize, t_s: f64, pan: bool) -> Correction {
+        let a = self.cfg.alignment;
+        if !a.enabled || self.cycles[i].corrections >= a.max_corrections {
+            return Correction::None;
+        }
+        // A neighbour's correction drags a lowered base along, and a base still being set
+        // along with it: one base moves at a time, and only beside set ones.
+        let n = self.cfg.supports;
+        let busy = |j: usize| {
+            let c = &self.cycles[j];
+            let correcting = c.corrections > 0
+                && c.phase == Phase::Pulling
+                && c.reference
+                    .as_ref()
+                    .is_some_and(|r| t_s < r.start_s + r.duration_s + MOVE_SETTLE_S);
+            correcting || c.phase == Phase::Setting
+        };
+        if !pan && ((i > 0 && busy(i - 1)) || (i + 1 < n && busy(i + 1))) {
+            return Correction::Wait;
+        }
+        let (base_x, pan_x) = self.survey(i);
+        let (base_target, pan_target) = self.alignment_target(i);
+        let shortfall = if pan {
+            pan_target - pan_x
+        } else {
+            base_target - base_x
+        };
+        // A lowered base can only be pulled on: pushing the ram out moves the pan, not it.
+        let wanted = if pan {
+            shortfall.abs() > a.tolerance_m
+        } else {
+            shortfall > a.tolerance_m
+        };
+        if wanted {
+            Correction::Move(a.correction_gain * shortfall)
+        } else {
+            Correction::None
+        }
+    }
+
+    /// At the end of a pull (`pan` false) or a push (`pan` true): starts the correction move
+    /// the alignment wants of support `i`, if any; true while the support is not done (a move
+    /// started, or waiting for a neighbour's).
+    pub(super) fn align(&mut self, i: usize, t_s: f64, pan: bool) -> bool {
+        match self.alignment_correction(i, t_s, pan) {
+            Correction::None => false,
+            Correction::Wait => true,
+            Correction::Move(stroke_m) => {
+                // a pan short of its line: the ram extends that much; a base short of its
+                // line: the ram retracts that much
+                self.correct(i, if pan { stroke_m } else { -stroke_m }, t_s);
+                true
+            }
+        }
+    }
+
+    /// A correction move of the ram by `stroke_m` [m], at the pull's speed or in the shortest
+    /// correction time.
+    fn correct(&mut self, i: usize, stroke_m: f64, t_s: f64) {
+        let adv = &self.cfg.advance;
+        let dur = (adv.pull_duration_s * stroke_m.abs() / adv.step_m)
+            .max(self.cfg.alignment.correction_min_duration_s);
+        self.cycles[i].corrections += 1;
+        self.start_pull(i, stroke_m, dur, t_s);
+    }
+}

@@ -1,0 +1,238 @@
+//! Face metrics (the **record** phase): each pull's tracking error e = q − r [mm] and base
+//! travel [mm], the synchronisation |e_i − e_j| [mm] of adjacent pulling supports as the steps
+//! go, the conveyor's and the supports' straightness [mm] at the end of each cycle, and the
+//! observer's view of a support.
+
+use super::FaceSim;
+use crate::face::cycle::{Phase, Sequencer};
+use crate::face::straightness::{lsq_offsets_m, straightness, Straightness};
+use crate::face::world::PITCH_M;
+use serde::Serialize;
+
+/// Tracking of one ram move.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct MoveMetrics {
+    /// Support index.
+    pub support: usize,
+    /// Max |e| [mm].
+    pub max_abs_error_mm: f64,
+    /// Mean |e| [mm].
+    pub mean_abs_error_mm: f64,
+    /// RMS e [mm].
+    pub rms_error_mm: f64,
+    /// Base travel during the pull [mm].
+    pub base_travel_mm: f64,
+    /// Alignment correction moves after the pull.
+    pub corrections: usize,
+}
+
+/// Metrics of one cycle (one pass of the shearer).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleMetrics {
+    /// Cycle number from 1.
+    pub cycle: usize,
+    /// When it ended [s].
+    pub end_s: f64,
+    /// Pull tracking of every support that advanced.
+    pub pulls: Vec<MoveMetrics>,
+    /// Max |e_i − e_j| between adjacent supports of a group during their pull [mm].
+    pub sync_max_abs_mm: f64,
+    /// Mean |e_i − e_j| [mm].
+    pub sync_mean_abs_mm: f64,
+    /// Conveyor line (pan centres).
+    pub conveyor: Straightness,
+    /// Support line (base centres).
+    pub supports: Straightness,
+    /// Each base's offset from the least-squares support line [mm].
+    pub support_offsets_mm: Vec<f64>,
+    /// Each pan's offset from the least-squares conveyor line [mm].
+    pub pan_offsets_mm: Vec<f64>,
+}
+
+/// Everything `metrics.json` holds for a face run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaceMetrics {
+    /// Scenario name.
+    pub scenario: String,
+    /// "pi" or "roc".
+    pub controller: String,
+    /// Supports.
+    pub supports: usize,
+    /// Every position finite and every cycle finished.
+    pub stable: bool,
+    /// Simulated time [s].
+    pub sim_seconds: f64,
+    /// Physics steps.
+    pub steps: u64,
+    /// Per cycle.
+    pub cycles: Vec<CycleMetrics>,
+    /// Mean base travel of the supports that advanced [mm].
+    pub mean_base_travel_mm: f64,
+    /// Events (phase timeouts, etc.).
+    pub events: Vec<String>,
+}
+
+/// One support as the observer sees it.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SupportSample {
+    /// Phase.
+    pub phase: Phase,
+    /// Ram stroke [m].
+    pub ram_stroke_m: f64,
+    /// Ram cap-side pressure [Pa].
+    pub ram_cap_pa: f64,
+    /// Ram rod-side pressure [Pa].
+    pub ram_rod_pa: f64,
+    /// Ram valve command [V].
+    pub ram_command_v: f64,
+    /// Ram tracking error [m] (0 when idle).
+    pub ram_error_m: f64,
+    /// Mean leg cap pressure [Pa].
+    pub leg_cap_pa: f64,
+    /// Base centre x (towards the coal) [m].
+    pub base_x_m: f64,
+    /// Pan centre x [m].
+    pub pan_x_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PullAccumulator {
+    /// Largest |e| [m].
+    max: f64,
+    /// Σ|e| [m].
+    sum_abs: f64,
+    /// Σe² [m²].
+    sum_sq: f64,
+    /// Steps summed.
+    n: u64,
+    /// Base x at the start of the pull [m].
+    pub(super) base_x0: f64,
+    /// Base travel over the pull [m].
+    pub(super) travel: f64,
+    /// The pull has ended.
+    pub(super) finished: bool,
+    /// Alignment corrections after it.
+    pub(super) corrections: usize,
+}
+
+impl PullAccumulator {
+    /// A pull starting with its base at `base_x0` [m].
+    pub(super) fn starting_at(base_x0: f64) -> Self {
+        Self {
+            base_x0,
+            ..Self::default()
+        }
+    }
+
+    /// One step's tracking error e [m].
+    pub(super) fn add(&mut self, e_m: f64) {
+        self.max = self.max.max(e_m.abs());
+        self.sum_abs += e_m.abs();
+        self.sum_sq += e_m * e_m;
+        self.n += 1;
+    }
+}
+
+/// The synchronisation error |e_i − e_j| of adjacent pulling supports over one cycle [m].
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct SyncStats {
+    /// Largest |e_i − e_j| [m].
+    max_abs_m: f64,
+    /// Sum of |e_i − e_j| [m].
+    sum_abs_m: f64,
+    /// Pairs and steps summed.
+    pairs: u64,
+}
+
+impl SyncStats {
+    /// One pair's |e_i − e_j| [m].
+    pub(super) fn add(&mut self, abs_m: f64) {
+        self.max_abs_m = self.max_abs_m.max(abs_m);
+        self.sum_abs_m += abs_m;
+        self.pairs += 1;
+    }
+
+    /// Largest |e_i − e_j| [mm].
+    fn max_abs_mm(&self) -> f64 {
+        self.max_abs_m * 1e3
+    }
+
+    /// Mean |e_i − e_j| [mm] (0 with no pair).
+    fn mean_abs_mm(&self) -> f64 {
+        if self.pairs > 0 {
+            self.sum_abs_m / self.pairs as f64 * 1e3
+        } else {
+            0.0
+        }
+    }
+}
+
+impl FaceSim {
+    pub(super) fn finish_cycle(&mut self, t_s: f64) {
+        let (bases, pans) = self.lines();
+        let pulls: Vec<MoveMetrics> = self
+            .pull_stats
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.finished)
+            .map(|(i, p)| MoveMetrics {
+                support: i,
+                max_abs_error_mm: p.max * 1e3,
+                mean_abs_error_mm: p.sum_abs / p.n.max(1) as f64 * 1e3,
+                rms_error_mm: (p.sum_sq / p.n.max(1) as f64).sqrt() * 1e3,
+                base_travel_mm: p.travel * 1e3,
+                corrections: p.corrections,
+            })
+            .collect();
+        self.cycle_metrics.push(CycleMetrics {
+            cycle: self.sequencer.cycles_done + 1,
+            end_s: t_s,
+            pulls,
+            sync_max_abs_mm: self.sync.max_abs_mm(),
+            sync_mean_abs_mm: self.sync.mean_abs_mm(),
+            conveyor: straightness(&pans),
+            supports: straightness(&bases),
+            support_offsets_mm: lsq_offsets_m(&bases).iter().map(|x| x * 1e3).collect(),
+            pan_offsets_mm: lsq_offsets_m(&pans).iter().map(|x| x * 1e3).collect(),
+        });
+        self.sequencer.cycles_done += 1;
+        self.sync = SyncStats::default();
+        for (c, p) in self.cycles.iter_mut().zip(self.pull_stats.iter_mut()) {
+            c.advanced_this_cycle = false;
+            c.pushed_this_cycle = false;
+            *p = PullAccumulator::default();
+        }
+        if self.sequencer.cycles_done >= self.cfg.advance.cycles {
+            self.done = true;
+        } else {
+            let first_y = self.face.supports[self.cfg.advance.first_support].y_m;
+            let done = self.sequencer.cycles_done;
+            self.sequencer = Sequencer::new(&self.cfg.advance, t_s, first_y - 0.5 * PITCH_M);
+            self.sequencer.cycles_done = done;
+        }
+    }
+
+    /// Metrics of the run so far.
+    pub fn metrics(&self) -> FaceMetrics {
+        let travels: Vec<f64> = self
+            .cycle_metrics
+            .iter()
+            .flat_map(|c| c.pulls.iter().map(|p| p.base_travel_mm))
+            .collect();
+        FaceMetrics {
+            scenario: self.cfg.name.clone(),
+            controller: self.cfg.rams.controller_kind.as_str().into(),
+            supports: self.cfg.supports,
+            stable: self.all_finite() && self.cycle_metrics.len() == self.cfg.advance.cycles,
+            sim_seconds: self.time_s(),
+            steps: self.step,
+            cycles: self.cycle_metrics.clone(),
+            mean_base_travel_mm: if travels.is_empty() {
+                0.0
+            } else {
+                travels.iter().sum::<f64>() / travels.len() as f64
+            },
+            events: self.events.clone(),
+        }
+    }
+}

@@ -1,0 +1,349 @@
+//! The running face ([`FaceSim`]). Each physics step of `physics_dt_s` [s]:
+//! **sequence** (`sequencing`: phase transitions from the strokes and pressures, with the face
+//! alignment's survey and correction moves when it is on, `alignment`) → **simulate**
+//! (`modes`: which supports the solver simulates) → **grip** (`grip`: the bases' static
+//! friction) → **measure and control** (`actuation`: ram strokes through the seeded sensor, the
+//! rams' controllers in one [`crate::control::ControlGroup`]; open-loop leg valves) →
+//! **actuate** (`actuation`: every cylinder's chambers over the step at the hydraulic
+//! sub-step; equal and opposite forces along its joint) → **integrate** (one rapier step) →
+//! **record** (`metrics`: pull tracking and synchronisation as the step goes, the lines at the
+//! end of each cycle; the observer every `log_every_steps`).
+//!
+//! Supports far from any activity are frozen in place (see [`FaceWorld::set_frozen`]): those
+//! in the active group, the next group and their neighbours are fully simulated; a support
+//! whose pan is being pushed has its rod, push bar and pan simulated with its set frame fixed.
+
+mod actuation;
+mod alignment;
+mod grip;
+mod metrics;
+mod modes;
+mod sequencing;
+
+use super::config::FaceScenario;
+use super::cycle::{snake_reference, Phase, Sequencer, SupportCycle};
+use super::world::{build, FaceWorld, PITCH_M};
+use crate::control::{ControlGroup, Controller};
+use crate::hydraulics::CylinderForceElement;
+use crate::sim::noise::PositionSensor;
+use crate::twin::TwinError;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+pub use actuation::draw_disturbance;
+pub use grip::draw_friction;
+pub use metrics::{CycleMetrics, FaceMetrics, MoveMetrics, SupportSample};
+use metrics::{PullAccumulator, SyncStats};
+use modes::Mode;
+
+/// Time a ram is held after its reference ends before the next phase [s].
+const MOVE_SETTLE_S: f64 = 0.5;
+/// A lowering or setting that takes longer than this is abandoned with an event [s].
+const LEG_TIMEOUT_S: f64 = 5.0;
+
+/// Points (y along the face, x towards the coal) [m].
+pub type Line = Vec<(f64, f64)>;
+
+/// Who drives a support's ram valve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RamDriver {
+    /// The face's own sequence and its controller.
+    Face,
+    /// A backend's loop ([`FaceSim::drive_externally`]); `lowered`: its legs are kept down.
+    Outside {
+        /// Lower the legs once set and keep them down.
+        lowered: bool,
+    },
+}
+
+/// Standard gravity [m/s²].
+const GRAVITY_M_S2: f64 = 9.81;
+
+/// The running face.
+pub struct FaceSim {
+    /// Scenario.
+    pub cfg: FaceScenario,
+    /// Rapier world and handles.
+    pub face: FaceWorld,
+    /// Per-support cycle state.
+    pub cycles: Vec<SupportCycle>,
+    /// Sequencer.
+    pub sequencer: Sequencer,
+    rams: Vec<CylinderForceElement>,
+    legs: Vec<[CylinderForceElement; 2]>,
+    controllers: Vec<Box<dyn Controller>>,
+    sensors: Vec<PositionSensor>,
+    ram_command_v: Vec<f64>,
+    ram_error_m: Vec<f64>,
+    /// The rams' control state (their tracking estimates, shared with the neighbours).
+    control: ControlGroup,
+    modes: Vec<Mode>,
+    /// Base friction coefficient of each support.
+    pub friction: Vec<f64>,
+    step: u64,
+    pull_stats: Vec<PullAccumulator>,
+    cycle_metrics: Vec<CycleMetrics>,
+    sync: SyncStats,
+    events: Vec<String>,
+    done: bool,
+    gripped: Vec<bool>,
+    slipping: Vec<bool>,
+    /// Weight of one support (its URDF links' masses) on the floor, without the legs' set
+    /// force [N].
+    support_weight_n: f64,
+    controller_kinds: Vec<crate::scenario::ControllerKind>,
+    /// Per support (A_i [N], φ_i [rad]) of the ram disturbance.
+    disturbance: Vec<(f64, f64)>,
+    /// Who drives each support's ram valve.
+    drivers: Vec<RamDriver>,
+    /// (base x, pan x) of every support as the face was built: the alignment's line [m].
+    alignment_home: Vec<(f64, f64)>,
+    /// The alignment survey's noise.
+    survey_rng: StdRng,
+}
+
+impl FaceSim {
+    /// Build the face of `cfg`.
+    pub fn new(cfg: FaceScenario) -> Result<Self, TwinError> {
+        let friction = draw_friction(&cfg);
+        let mut face = build(&cfg, &friction)?;
+        let n = cfg.supports;
+        let leg_weight_n = 4_000.0 * 9.81 / 2.0;
+        let legs = (0..n)
+            .map(|_| {
+                [
+                    CylinderForceElement::new(cfg.legs.params, leg_weight_n),
+                    CylinderForceElement::new(cfg.legs.params, leg_weight_n),
+                ]
+            })
+            .collect();
+        let rams = (0..n)
+            .map(|_| CylinderForceElement::new(cfg.rams.plant, 0.0))
+            .collect();
+        let controllers = cfg.rams.build_controllers();
+        let sensors = (0..n)
+            .map(|i| PositionSensor::new(cfg.rams.sensor, cfg.seed, i))
+            .collect();
+        for i in 0..n {
+            face.set_frozen(i, true);
+        }
+        let alignment_home = face
+            .supports
+            .iter()
+            .map(|s| {
+                let b = &face.world.bodies;
+                (
+                    f64::from(b[s.base].translation().x),
+                    f64::from(b[s.pan].translation().x),
+                )
+            })
+            .collect();
+        let first_y = face.supports[cfg.advance.first_support].y_m;
+        let sequencer = Sequencer::new(&cfg.advance, cfg.settle_s, first_y - 0.5 * PITCH_M);
+        Ok(Self {
+            cycles: vec![SupportCycle::new(); n],
+            sequencer,
+            rams,
+            legs,
+            controllers,
+            sensors,
+            ram_command_v: vec![0.0; n],
+            ram_error_m: vec![0.0; n],
+            control: ControlGroup::new(n),
+            modes: vec![Mode::Frozen; n],
+            friction,
+            step: 0,
+            pull_stats: vec![PullAccumulator::default(); n],
+            cycle_metrics: Vec::new(),
+            sync: SyncStats::default(),
+            events: Vec::new(),
+            done: false,
+            gripped: vec![false; n],
+            slipping: vec![false; n],
+            support_weight_n: face.support_mass_kg * GRAVITY_M_S2,
+            controller_kinds: vec![cfg.rams.controller_kind; n],
+            disturbance: draw_disturbance(&cfg),
+            drivers: vec![RamDriver::Face; n],
+            alignment_home,
+            survey_rng: StdRng::seed_from_u64(cfg.seed ^ 0xA11C_0FACE),
+            face,
+            cfg,
+        })
+    }
+
+    /// The controller driving support `i`'s ram.
+    pub fn controller_kind(&self, i: usize) -> crate::scenario::ControllerKind {
+        self.controller_kinds[i]
+    }
+
+    /// Switch support `i`'s ram to a new controller of `kind` (takes effect at its next move;
+    /// a move in progress continues from the measured stroke).
+    pub fn set_controller(&mut self, i: usize, kind: crate::scenario::ControllerKind) {
+        if i >= self.cfg.supports {
+            return;
+        }
+        let mut c = self.cfg.rams.build_controller(kind);
+        let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+        c.reset(q);
+        self.controllers[i] = c;
+        self.controller_kinds[i] = kind;
+        self.events.push(format!(
+            "{:.3} s: support {i} switched to {}",
+            self.time_s(),
+            kind.as_str()
+        ));
+    }
+
+    /// Start one more shearer pass once the cycles asked for have finished (the viewer's
+    /// "start an advance" key); the time limit moves on by `max_duration_s`. Returns false
+    /// while a cycle is still running or after 20 cycles.
+    pub fn start_another_cycle(&mut self) -> bool {
+        if !self.done || self.cfg.advance.cycles >= 20 {
+            return false;
+        }
+        self.cfg.advance.cycles += 1;
+        self.cfg.max_duration_s += self.time_s();
+        self.done = false;
+        let first_y = self.face.supports[self.cfg.advance.first_support].y_m;
+        let done = self.sequencer.cycles_done;
+        self.sequencer = Sequencer::new(&self.cfg.advance, self.time_s(), first_y - 0.5 * PITCH_M);
+        self.sequencer.cycles_done = done;
+        self.events.push(format!(
+            "{:.3} s: cycle {} started",
+            self.time_s(),
+            done + 1
+        ));
+        true
+    }
+
+    /// Hand support `i`'s ram to an outside driver ([`crate::backend::TwinBackend`], which
+    /// runs the loop's controllers): from now on the face's own sequence and control leave it
+    /// alone, its valve holds what [`FaceSim::set_ram_command`] writes (0 V until then), and
+    /// the support is always simulated. `lowered`: lower its legs once set and keep them down
+    /// (base free on the floor, so the ram drags the support), else keep it set.
+    pub fn drive_externally(&mut self, i: usize, lowered: bool) {
+        if i < self.cfg.supports {
+            self.drivers[i] = RamDriver::Outside { lowered };
+            self.ram_command_v[i] = 0.0;
+        }
+    }
+
+    /// Write the valve command [V] of an externally driven ram (ignored for the others).
+    pub fn set_ram_command(&mut self, i: usize, command_v: f64) {
+        if matches!(self.drivers.get(i), Some(RamDriver::Outside { .. })) {
+            self.ram_command_v[i] = command_v;
+        }
+    }
+
+    /// Whether every externally driven support has reached its state (set, or lowered).
+    pub fn external_ready(&self) -> bool {
+        self.drivers.iter().zip(&self.cycles).all(|(d, c)| match d {
+            RamDriver::Face => true,
+            RamDriver::Outside { lowered: true } => c.phase == Phase::Pulling,
+            RamDriver::Outside { lowered: false } => c.phase == Phase::Set,
+        })
+    }
+
+    /// Ram `i`'s stroke [m] and its rate [m/s].
+    pub fn ram_stroke(&self, i: usize) -> (f64, f64) {
+        let r = self.face.supports[i].ram.state(&self.face.world.bodies);
+        (r.q_m, r.v_m_s)
+    }
+
+    /// Ram `i`'s chamber pressures.
+    pub fn ram_pressures(&self, i: usize) -> crate::hydraulics::ChamberPressures {
+        self.rams[i].pressures
+    }
+
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * self.cfg.physics_dt_s
+    }
+
+    /// Physics steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// True once every cycle has finished or the time limit is reached.
+    pub fn finished(&self) -> bool {
+        self.done || self.time_s() >= self.cfg.max_duration_s
+    }
+
+    /// Cycle metrics so far.
+    pub fn cycle_metrics(&self) -> &[CycleMetrics] {
+        &self.cycle_metrics
+    }
+
+    /// Events so far.
+    pub fn events(&self) -> &[String] {
+        &self.events
+    }
+
+    /// Number of supports fully simulated right now.
+    pub fn simulated_supports(&self) -> usize {
+        self.modes.iter().filter(|m| **m != Mode::Frozen).count()
+    }
+
+    /// The observer's view of support `i`.
+    pub fn sample(&self, i: usize) -> SupportSample {
+        let s = &self.face.supports[i];
+        let b = &self.face.world.bodies;
+        let ram = s.ram.state(b);
+        SupportSample {
+            phase: self.cycles[i].phase,
+            ram_stroke_m: ram.q_m,
+            ram_cap_pa: self.rams[i].pressures.cap_pa,
+            ram_rod_pa: self.rams[i].pressures.rod_pa,
+            ram_command_v: self.ram_command_v[i],
+            ram_error_m: self.ram_error_m[i],
+            leg_cap_pa: 0.5 * (self.legs[i][0].pressures.cap_pa + self.legs[i][1].pressures.cap_pa),
+            base_x_m: f64::from(b[s.base].translation().x),
+            pan_x_m: f64::from(b[s.pan].translation().x),
+        }
+    }
+
+    /// (y, x) of every base and every pan centre.
+    pub fn lines(&self) -> (Line, Line) {
+        let b = &self.face.world.bodies;
+        let bases = self
+            .face
+            .supports
+            .iter()
+            .map(|s| (s.y_m, f64::from(b[s.base].translation().x)))
+            .collect();
+        let pans = self
+            .face
+            .supports
+            .iter()
+            .map(|s| (s.y_m, f64::from(b[s.pan].translation().x)))
+            .collect();
+        (bases, pans)
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) {
+        let t_s = self.time_s();
+        self.sequence(t_s);
+        let want = self.desired_modes();
+        self.apply_modes(&want);
+        self.update_grips(t_s);
+        self.actuate(t_s);
+        let front = self.sequencer.front.sample(t_s + self.cfg.physics_dt_s);
+        let (l, step) = (self.snake_length_m(), self.cfg.advance.step_m);
+        let done = self.sequencer.cycles_done as f64 * step;
+        self.face
+            .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
+        self.face.step();
+        self.step += 1;
+    }
+
+    /// Whether every body position is finite.
+    pub fn all_finite(&self) -> bool {
+        self.face
+            .world
+            .bodies
+            .iter()
+            .all(|(_, b)| b.translation().is_finite())
+    }
+}
