@@ -229,11 +229,13 @@ fn loop_and_write(
         None,
         &mut sim::NoSink,
     );
-    let m = metrics::compute(&outcome.recording, &s.name, s.controller_kind.as_str());
+    let mut recording = outcome.recording;
+    recording.form_true_disturbance(&sim::true_disturbance_model(s));
+    let m = metrics::compute(&recording, &s.name, s.controller_kind.as_str());
     if let Some(logger) = logger {
-        recording_log::log_recording(logger, &outcome.recording, &s.name)?;
+        recording_log::log_recording(logger, &recording, &s.name)?;
     }
-    output::write_run(out, &outcome.recording, &m)?;
+    output::write_run(out, &recording, &m)?;
     if let Some(trip) = outcome.trip {
         return Err(AppError::Stopped(format!(
             "{} stopped at sample {} (t = {:.3} s): {}; results up to there are in {}",

@@ -72,8 +72,10 @@ pub struct PlantTruth {
     pub accel_m_s2: f64,
     /// Chamber pressures [Pa].
     pub pressures: ChamberPressures,
-    /// Lumped disturbance D of eq 5 under the applied command [m/s³].
-    pub disturbance_m_s3: f64,
+    /// Rod jerk d³y/dt³ under the applied command [m/s³] (NaN where the backend does not know
+    /// it). The lumped disturbance D of eq 5 is formed from it and a model where the metrics
+    /// are computed ([`crate::sim::Recording::form_true_disturbance`]).
+    pub jerk_m_s3: f64,
 }
 
 /// What one read returns. Buffers are reused from sample to sample.

@@ -12,7 +12,6 @@
 
 use super::delay::DelayLine;
 use super::{Backend, BackendError, PlantTruth, Readings};
-use crate::control::model::PreparedModel;
 use crate::hydraulics::CylinderPlant;
 use crate::load::FrictionLoad;
 use crate::scenario::Scenario;
@@ -28,8 +27,8 @@ pub struct PlantBackend {
     applied_v: Vec<f64>,
     /// The commands of the last write, before the delay line [V].
     written_v: Vec<f64>,
+    /// The plant's integration sub-step [s].
     substep_s: f64,
-    model: PreparedModel,
 }
 
 impl PlantBackend {
@@ -50,7 +49,6 @@ impl PlantBackend {
             applied_v: vec![0.0; n],
             written_v: vec![0.0; n],
             substep_s: scenario.plant_substep_s,
-            model: PreparedModel::new(scenario.plant),
         }
     }
 
@@ -123,13 +121,7 @@ impl Backend for PlantBackend {
             velocity_m_s: s.velocity_m_s,
             accel_m_s2: accel,
             pressures: s.pressures,
-            disturbance_m_s3: self.model.lumped_disturbance_m_s3(
-                s.position_m,
-                s.velocity_m_s,
-                accel,
-                jerk,
-                applied,
-            ),
+            jerk_m_s3: jerk,
         })
     }
 

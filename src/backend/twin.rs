@@ -220,8 +220,9 @@ impl Backend for TwinBackend {
             velocity_m_s: v,
             accel_m_s2: self.accel[k],
             pressures: self.sim.ram_pressures(i),
-            // The twin's load is the rigid-body dynamics: no lumped D of eq 5 to report.
-            disturbance_m_s3: f64::NAN,
+            // The twin's load is the rigid-body dynamics: its jerk (and so D of eq 5) is not
+            // formed.
+            jerk_m_s3: f64::NAN,
         })
     }
 

@@ -195,16 +195,44 @@ fn grip_joint(base: &RigidBody) -> GenericJoint {
 /// The support links that keep their contacts (see [`build`]).
 pub const CONTACT_LINKS: [&str; 2] = ["base", "canopy"];
 
+/// The two URDF models of a face and their file names for messages.
+struct Models {
+    support: crate::twin::UrdfModel,
+    pan: crate::twin::UrdfModel,
+    support_file: String,
+    pan_file: String,
+}
+
 /// Build the face with base friction `friction[i]` under support i.
 pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinError> {
-    let support_model = load_model(&cfg.support_urdf)?;
-    let pan_model = load_model(&cfg.pan_urdf)?;
-    let surl = cfg.support_urdf.display().to_string();
-    let purl = cfg.pan_urdf.display().to_string();
+    let models = Models {
+        support: load_model(&cfg.support_urdf)?,
+        pan: load_model(&cfg.pan_urdf)?,
+        support_file: cfg.support_urdf.display().to_string(),
+        pan_file: cfg.pan_urdf.display().to_string(),
+    };
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters = integration_parameters(cfg.physics_dt_s, 4);
+    add_floor_and_roof(&mut world, cfg);
+    let n = cfg.supports;
+    // the ram starts extended by one step plus its reserve (the conveyor was pushed)
+    let step = (cfg.advance.step_m + cfg.advance.ram_reserve_m) as f32;
+    let supports = (0..n)
+        .map(|i| build_support(&mut world, cfg, &models, i, friction[i], step))
+        .collect::<Result<Vec<_>, _>>()?;
+    let drive_frames = chain_conveyor(&mut world, &supports, step);
+    Ok(FaceWorld {
+        world,
+        supports,
+        drive_frames,
+        support_mass_kg: models.support.total_mass_kg(),
+        frozen_since_step: false,
+    })
+}
 
+/// The floor (μ = 1; each base's own friction multiplies it) and the roof half-spaces.
+fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario) {
     let ground = world.insert_body(RigidBodyBuilder::fixed());
     for (normal, z, mu) in [
         (Vector::Z, 0.0, 1.0),
@@ -224,137 +252,177 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
             &mut world.bodies,
         );
     }
+}
 
+/// Support `i` and its pan at y = pitch·(i − (n − 1)/2), its ram extended by `step` [m].
+fn build_support(
+    world: &mut PhysicsWorld,
+    cfg: &FaceScenario,
+    models: &Models,
+    i: usize,
+    base_friction: f64,
+    step: f32,
+) -> Result<SupportBodies, TwinError> {
+    let (surl, purl) = (&models.support_file, &models.pan_file);
     let n = cfg.supports;
-    // the ram starts extended by one step plus its reserve (the conveyor was pushed)
-    let step = (cfg.advance.step_m + cfg.advance.ram_reserve_m) as f32;
-    let mut supports = Vec::with_capacity(n);
-    for i in 0..n {
-        let y = PITCH_M * (i as f64 - (n as f64 - 1.0) / 2.0);
-        // Neighbours collide, a support never with itself or its own pan.
-        let member = if i % 2 == 0 {
-            Group::GROUP_2
-        } else {
-            Group::GROUP_3
-        };
-        let groups = crate::twin::self_excluding_groups(member);
-        let root = Pose::from_translation(Vector::new(0.0, y as f32, 0.0));
-        let inst = instantiate(
-            &support_model,
-            root,
-            groups,
-            &mut world.bodies,
-            &mut world.colliders,
-            &mut world.impulse_joints,
-        )?;
-        // Start with the ram extended: the rod and what hangs on it move ahead.
-        for name in ["ram_rod", "push_bar"] {
-            let h = link(&inst, name, &surl)?;
-            let b = &mut world.bodies[h];
-            let mut p = *b.position();
-            p.translation.x += step;
-            b.set_position(p, true);
-        }
-        let pan_root =
-            Pose::from_translation(Vector::new(PAN_OFFSET_M as f32 + step, y as f32, 0.0));
-        let pan_inst = instantiate(
-            &pan_model,
-            pan_root,
-            groups,
-            &mut world.bodies,
-            &mut world.colliders,
-            &mut world.impulse_joints,
-        )?;
-        let base = link(&inst, "base", &surl)?;
-        // The load path of a shield is base–floor and canopy–roof (and canopy to canopy
-        // beside it): only those links keep their contacts. The linkage, legs, rams and push
-        // bar carry nothing through contacts in the working face, and their collision pairs
-        // with the floor, the roof and the neighbours were the largest cost of a step.
-        for (name, handles) in &inst.colliders {
-            let mu = if name == "base" {
-                friction[i] as f32
-            } else {
-                1.0
-            };
-            let touches = CONTACT_LINKS.contains(&name.as_str());
-            for h in handles {
-                let c = &mut world.colliders[*h];
-                c.set_friction(mu);
-                if !touches {
-                    c.set_collision_groups(InteractionGroups::none());
-                    c.set_solver_groups(InteractionGroups::none());
-                }
-            }
-        }
-        for handles in pan_inst.colliders.values() {
-            for h in handles {
-                world.colliders[*h].set_friction(cfg.pan_friction as f32);
-            }
-        }
-        let pan = link(&pan_inst, "line_pan", &purl)?;
-        let push_bar = link(&inst, "push_bar", &surl)?;
-        let lug = link(&pan_inst, "push_lug", &purl)?;
-        // Push bar to pan: x, y, roll and pitch locked; heave (z) free, so the pan carries its
-        // own weight on its own contacts (bench/SCENE.md explains why); yaw free within
-        // ±0.1 rad, the conveyor's articulation as it snakes. (The push bar itself, guided in
-        // the base's channel, does not yaw against the base: a second yaw pin at the rod eye
-        // would make push bar and pan a zigzag mechanism the chain cannot hold.)
-        let pin = GenericJointBuilder::new(
-            JointAxesMask::LIN_X
-                | JointAxesMask::LIN_Y
-                | JointAxesMask::ANG_X
-                | JointAxesMask::ANG_Y,
-        )
-        .local_anchor1(Vector::new(1.25, 0.0, 0.0))
-        .local_anchor2(Vector::new(-0.46, 0.0, 0.12))
-        .limits(
-            JointAxis::AngZ,
-            [-PUSH_PIN_YAW_LIMIT_RAD, PUSH_PIN_YAW_LIMIT_RAD],
-        )
-        .contacts_enabled(false)
-        .build();
-        world.impulse_joints.insert(push_bar, lug, pin, true);
-
-        let mut all = Vec::new();
-        let mut names = Vec::new();
-        for (name, h) in &inst.links {
-            all.push(*h);
-            names.push(name.clone());
-        }
-        for (name, h) in &pan_inst.links {
-            all.push(*h);
-            names.push(format!("pan/{name}"));
-        }
-        // a stable order (HashMap iteration is not)
-        let mut order: Vec<usize> = (0..all.len()).collect();
-        order.sort_by(|a, b| names[*a].cmp(&names[*b]));
-        let all = order.iter().map(|k| all[*k]).collect();
-        let names = order.iter().map(|k| names[*k].clone()).collect();
-        // Each grip hangs on an anchor of its own rather than on the ground body: rapier finds
-        // the joints between the two bodies of every contact pair by walking one body's joint
-        // list, so N grips on the ground made each floor and roof contact cost O(N) per step.
-        let anchor = world.insert_body(RigidBodyBuilder::fixed());
-        let grip = world
-            .impulse_joints
-            .insert(anchor, base, grip_joint(&world.bodies[base]), true);
-        if let Some(j) = world.impulse_joints.get_mut(grip, false) {
-            j.data.set_enabled(false);
-        }
-        supports.push(SupportBodies {
-            grip,
-            all,
-            base,
-            canopy: link(&inst, "canopy", &surl)?,
-            pan,
-            ram: stroke(&inst, &world.impulse_joints, "ram", &surl)?,
-            legs: [
-                stroke(&inst, &world.impulse_joints, "leg_left", &surl)?,
-                stroke(&inst, &world.impulse_joints, "leg_right", &surl)?,
-            ],
-            names,
-            y_m: y,
-        });
+    let y = PITCH_M * (i as f64 - (n as f64 - 1.0) / 2.0);
+    // Neighbours collide, a support never with itself or its own pan.
+    let member = if i % 2 == 0 {
+        Group::GROUP_2
+    } else {
+        Group::GROUP_3
+    };
+    let groups = crate::twin::self_excluding_groups(member);
+    let root = Pose::from_translation(Vector::new(0.0, y as f32, 0.0));
+    let inst = instantiate(
+        &models.support,
+        root,
+        groups,
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.impulse_joints,
+    )?;
+    // Start with the ram extended: the rod and what hangs on it move ahead.
+    for name in ["ram_rod", "push_bar"] {
+        let h = link(&inst, name, surl)?;
+        let b = &mut world.bodies[h];
+        let mut p = *b.position();
+        p.translation.x += step;
+        b.set_position(p, true);
     }
+    let pan_root = Pose::from_translation(Vector::new(PAN_OFFSET_M as f32 + step, y as f32, 0.0));
+    let pan_inst = instantiate(
+        &models.pan,
+        pan_root,
+        groups,
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.impulse_joints,
+    )?;
+    let base = link(&inst, "base", surl)?;
+    set_contacts(world, &inst, &pan_inst, base_friction, cfg.pan_friction);
+    let pan = link(&pan_inst, "line_pan", purl)?;
+    let push_bar = link(&inst, "push_bar", surl)?;
+    let lug = link(&pan_inst, "push_lug", purl)?;
+    pin_push_bar(world, push_bar, lug);
+
+    let (all, names) = sorted_links(&inst, &pan_inst);
+    let grip = add_grip(world, base);
+    Ok(SupportBodies {
+        grip,
+        all,
+        base,
+        canopy: link(&inst, "canopy", surl)?,
+        pan,
+        ram: stroke(&inst, &world.impulse_joints, "ram", surl)?,
+        legs: [
+            stroke(&inst, &world.impulse_joints, "leg_left", surl)?,
+            stroke(&inst, &world.impulse_joints, "leg_right", surl)?,
+        ],
+        names,
+        y_m: y,
+    })
+}
+
+/// Only the base and the canopy keep their contacts; the base's friction is `base_friction`,
+/// the pan's `pan_friction` [-].
+fn set_contacts(
+    world: &mut PhysicsWorld,
+    inst: &Instanced,
+    pan_inst: &Instanced,
+    base_friction: f64,
+    pan_friction: f64,
+) {
+    // The load path of a shield is base–floor and canopy–roof (and canopy to canopy
+    // beside it): only those links keep their contacts. The linkage, legs, rams and push
+    // bar carry nothing through contacts in the working face, and their collision pairs
+    // with the floor, the roof and the neighbours were the largest cost of a step.
+    for (name, handles) in &inst.colliders {
+        let mu = if name == "base" {
+            base_friction as f32
+        } else {
+            1.0
+        };
+        let touches = CONTACT_LINKS.contains(&name.as_str());
+        for h in handles {
+            let c = &mut world.colliders[*h];
+            c.set_friction(mu);
+            if !touches {
+                c.set_collision_groups(InteractionGroups::none());
+                c.set_solver_groups(InteractionGroups::none());
+            }
+        }
+    }
+    for handles in pan_inst.colliders.values() {
+        for h in handles {
+            world.colliders[*h].set_friction(pan_friction as f32);
+        }
+    }
+}
+
+/// The pin between a support's push bar and its pan's lug.
+fn pin_push_bar(world: &mut PhysicsWorld, push_bar: RigidBodyHandle, lug: RigidBodyHandle) {
+    // Push bar to pan: x, y, roll and pitch locked; heave (z) free, so the pan carries its
+    // own weight on its own contacts (bench/SCENE.md explains why); yaw free within
+    // ±0.1 rad, the conveyor's articulation as it snakes. (The push bar itself, guided in
+    // the base's channel, does not yaw against the base: a second yaw pin at the rod eye
+    // would make push bar and pan a zigzag mechanism the chain cannot hold.)
+    let pin = GenericJointBuilder::new(
+        JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_X | JointAxesMask::ANG_Y,
+    )
+    .local_anchor1(Vector::new(1.25, 0.0, 0.0))
+    .local_anchor2(Vector::new(-0.46, 0.0, 0.12))
+    .limits(
+        JointAxis::AngZ,
+        [-PUSH_PIN_YAW_LIMIT_RAD, PUSH_PIN_YAW_LIMIT_RAD],
+    )
+    .contacts_enabled(false)
+    .build();
+    world.impulse_joints.insert(push_bar, lug, pin, true);
+}
+
+/// Every body of a support, then of its pan ("pan/" names), sorted by name.
+fn sorted_links(inst: &Instanced, pan_inst: &Instanced) -> (Vec<RigidBodyHandle>, Vec<String>) {
+    let mut all = Vec::new();
+    let mut names = Vec::new();
+    for (name, h) in &inst.links {
+        all.push(*h);
+        names.push(name.clone());
+    }
+    for (name, h) in &pan_inst.links {
+        all.push(*h);
+        names.push(format!("pan/{name}"));
+    }
+    // a stable order (HashMap iteration is not)
+    let mut order: Vec<usize> = (0..all.len()).collect();
+    order.sort_by(|a, b| names[*a].cmp(&names[*b]));
+    let all: Vec<RigidBodyHandle> = order.iter().map(|k| all[*k]).collect();
+    let names: Vec<String> = order.iter().map(|k| names[*k].clone()).collect();
+    (all, names)
+}
+
+/// The base's static-friction grip, released (see [`FaceWorld::set_grip`]).
+fn add_grip(world: &mut PhysicsWorld, base: RigidBodyHandle) -> ImpulseJointHandle {
+    // Each grip hangs on an anchor of its own rather than on the ground body: rapier finds
+    // the joints between the two bodies of every contact pair by walking one body's joint
+    // list, so N grips on the ground made each floor and roof contact cost O(N) per step.
+    let anchor = world.insert_body(RigidBodyBuilder::fixed());
+    let grip = world
+        .impulse_joints
+        .insert(anchor, base, grip_joint(&world.bodies[base]), true);
+    if let Some(j) = world.impulse_joints.get_mut(grip, false) {
+        j.data.set_enabled(false);
+    }
+    grip
+}
+
+/// The pans chained to each other and to the drive frames at the gate ends; the frames.
+fn chain_conveyor(
+    world: &mut PhysicsWorld,
+    supports: &[SupportBodies],
+    step: f32,
+) -> [DriveFrame; 2] {
+    let n = supports.len();
     let chain = || {
         GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
             .local_anchor1(Vector::new(0.0, PAN_HALF_LENGTH_M, PAN_CONNECTOR_Z_M))
@@ -384,32 +452,26 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
             )),
         )
     };
-    let head = frame(&mut world, y_head);
-    let tail = frame(&mut world, y_tail);
+    let head = frame(world, y_head);
+    let tail = frame(world, y_tail);
     world
         .impulse_joints
         .insert(head, supports[0].pan, chain(), true);
     world
         .impulse_joints
         .insert(supports[n - 1].pan, tail, chain(), true);
-    Ok(FaceWorld {
-        world,
-        supports,
-        drive_frames: [
-            DriveFrame {
-                body: head,
-                y_m: y_head,
-                x0_m: pan_x,
-            },
-            DriveFrame {
-                body: tail,
-                y_m: y_tail,
-                x0_m: pan_x,
-            },
-        ],
-        support_mass_kg: support_model.total_mass_kg(),
-        frozen_since_step: false,
-    })
+    [
+        DriveFrame {
+            body: head,
+            y_m: y_head,
+            x0_m: pan_x,
+        },
+        DriveFrame {
+            body: tail,
+            y_m: y_tail,
+            x0_m: pan_x,
+        },
+    ]
 }
 
 impl FaceWorld {

@@ -104,6 +104,13 @@ pub struct LoopOutcome {
     pub skipped_samples: usize,
 }
 
+/// The model the true lumped disturbance D of `scenario`'s runs is formed with (for the NNC
+/// metric): the plant's own parameters, so that D is what the controller's model would have to
+/// learn were it exact.
+pub fn true_disturbance_model(scenario: &Scenario) -> crate::control::model::PreparedModel {
+    crate::control::model::PreparedModel::new(scenario.plant)
+}
+
 /// Run `scenario` on the standalone plant with its own controllers.
 pub fn simulate(scenario: &Scenario) -> Recording {
     let mut controllers = scenario.build_controllers();
@@ -117,7 +124,7 @@ pub fn simulate_with(scenario: &Scenario, controllers: &mut [Box<dyn Controller>
         period_s: scenario.control_period_s,
     };
     let settings = LoopSettings::from_scenario(scenario);
-    run_loop(
+    let mut recording = run_loop(
         &settings,
         &mut plant,
         controllers,
@@ -125,7 +132,9 @@ pub fn simulate_with(scenario: &Scenario, controllers: &mut [Box<dyn Controller>
         None,
         &mut NoSink,
     )
-    .recording
+    .recording;
+    recording.form_true_disturbance(&true_disturbance_model(scenario));
+    recording
 }
 
 /// The backend while the loop holds it: once armed, dropping it (at the end, on an error or
@@ -460,7 +469,8 @@ fn record_sample(
                 tr.accel_m_s2.push(s.accel_m_s2);
                 tr.cap_pressure_pa.push(s.pressures.cap_pa);
                 tr.rod_pressure_pa.push(s.pressures.rod_pa);
-                tr.disturbance_m_s3.push(s.disturbance_m_s3);
+                tr.jerk_m_s3.push(s.jerk_m_s3);
+                tr.disturbance_m_s3.push(f64::NAN);
             }
             None => {
                 let p = readings.pressures.get(i).copied().flatten();
@@ -469,6 +479,7 @@ fn record_sample(
                 tr.accel_m_s2.push(f64::NAN);
                 tr.cap_pressure_pa.push(p.map_or(f64::NAN, |p| p.cap_pa));
                 tr.rod_pressure_pa.push(p.map_or(f64::NAN, |p| p.rod_pa));
+                tr.jerk_m_s3.push(f64::NAN);
                 tr.disturbance_m_s3.push(f64::NAN);
             }
         }

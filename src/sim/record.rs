@@ -1,6 +1,7 @@
 //! The recorded time series of a run (the "record" phase) and its CSV form. Live sinks (a
 //! viewer, a streaming log) observe each sample as it is recorded through [`SampleSink`].
 
+use crate::control::model::PreparedModel;
 use std::io::Write;
 use std::path::Path;
 
@@ -25,7 +26,9 @@ pub struct CylinderTrace {
     pub cap_pressure_pa: Vec<f64>,
     /// Rod-side pressure P2 [Pa].
     pub rod_pressure_pa: Vec<f64>,
-    /// True lumped disturbance D [m/s³].
+    /// True rod jerk [m/s³] (kept for forming D; not a CSV column).
+    pub jerk_m_s3: Vec<f64>,
+    /// True lumped disturbance D [m/s³] (NaN until [`Recording::form_true_disturbance`]).
     pub disturbance_m_s3: Vec<f64>,
     /// Estimated lumped disturbance D̂ [m/s³].
     pub disturbance_est_m_s3: Vec<f64>,
@@ -44,6 +47,7 @@ impl CylinderTrace {
             command_v: v(),
             cap_pressure_pa: v(),
             rod_pressure_pa: v(),
+            jerk_m_s3: v(),
             disturbance_m_s3: v(),
             disturbance_est_m_s3: v(),
         }
@@ -102,6 +106,26 @@ impl Recording {
     /// True when nothing was recorded.
     pub fn is_empty(&self) -> bool {
         self.time_s.is_empty()
+    }
+
+    /// Form the true lumped disturbance D of eq 5 of every sample from the recorded true state
+    /// (y, ẏ, ÿ, the jerk) and the applied command, with `model`'s parameters: the part of the
+    /// jerk the model does not explain [m/s³]. NaN where the jerk is unknown (hardware, the
+    /// twin).
+    pub fn form_true_disturbance(&mut self, model: &PreparedModel) {
+        for c in &mut self.cylinders {
+            c.disturbance_m_s3 = (0..c.jerk_m_s3.len())
+                .map(|k| {
+                    model.lumped_disturbance_m_s3(
+                        c.position_m[k],
+                        c.velocity_m_s[k],
+                        c.accel_m_s2[k],
+                        c.jerk_m_s3[k],
+                        c.command_v[k],
+                    )
+                })
+                .collect();
+        }
     }
 
     /// Write `timeseries.csv`: `time_s, reference_m`, then for cylinder i (from 1) the columns

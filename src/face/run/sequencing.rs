@@ -92,96 +92,108 @@ impl FaceSim {
                 continue;
             }
             match phase {
-                Phase::Setting => {
-                    if self.modes[i] != Mode::Full {
-                        continue;
-                    }
-                    if self.legs_set(i) {
-                        self.cycles[i].enter(Phase::Set, t_s);
-                    } else if since > LEG_TIMEOUT_S {
-                        self.events.push(format!("{t_s:.3} s: support {i} did not reach set pressure in {LEG_TIMEOUT_S} s"));
-                        self.cycles[i].enter(Phase::Set, t_s);
-                    }
-                }
-                Phase::Lowering => {
-                    let down = self.legs_down(i);
-                    if down || since > LEG_TIMEOUT_S {
-                        if !down {
-                            self.events
-                                .push(format!("{t_s:.3} s: support {i} lowering timed out"));
-                        }
-                        self.cycles[i].enter(Phase::Pulling, t_s);
-                        self.cycles[i].corrections = 0;
-                        let step = if self.cfg.alignment.enabled {
-                            // from the surveyed base to short of its line
-                            let (base_x, _) = self.survey(i);
-                            let to_line = self.alignment_target(i).0 - base_x;
-                            (to_line - self.cfg.alignment.approach_short_m).max(0.0)
-                        } else {
-                            self.cfg.advance.step_m
-                        };
-                        let dur = self.cfg.advance.pull_duration_s;
-                        self.start_pull(i, -step, dur, t_s);
-                        let base_x = f64::from(
-                            self.face.world.bodies[self.face.supports[i].base]
-                                .translation()
-                                .x,
-                        );
-                        self.pull_stats[i] = PullAccumulator::starting_at(base_x);
-                    }
-                }
-                Phase::Pulling => {
-                    let end = self.cycles[i]
-                        .reference
-                        .as_ref()
-                        .map_or(t_s, |r| r.start_s + r.duration_s);
-                    if t_s >= end + MOVE_SETTLE_S {
-                        if self.align(i, t_s, false) {
-                            continue;
-                        }
-                        self.cycles[i].reference = None;
-                        let base_x = f64::from(
-                            self.face.world.bodies[self.face.supports[i].base]
-                                .translation()
-                                .x,
-                        );
-                        let st = &mut self.pull_stats[i];
-                        st.travel = base_x - st.base_x0;
-                        st.finished = true;
-                        st.corrections = self.cycles[i].corrections;
-                        let c = &mut self.cycles[i];
-                        c.pulls += 1;
-                        c.advanced_this_cycle = true;
-                        c.pulled_stroke_m =
-                            self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
-                        c.enter(Phase::Setting, t_s);
-                    }
-                }
-                Phase::Pushing => {
-                    let seq = &self.sequencer;
-                    let front = seq.front.sample(t_s).position_m;
-                    let home = front >= self.face.supports[i].y_m + self.snake_length_m();
-                    let front_end = seq.front.start_s + seq.front.duration_s;
-                    let correction_end = self.cycles[i]
-                        .reference
-                        .as_ref()
-                        .map_or(front_end, |r| r.start_s + r.duration_s);
-                    if home
-                        && seq.front_idle(t_s)
-                        && t_s >= front_end.max(correction_end) + MOVE_SETTLE_S
-                    {
-                        if self.align(i, t_s, true) {
-                            continue;
-                        }
-                        self.cycles[i].reference = None;
-                        self.cycles[i].pushed_this_cycle = true;
-                        self.cycles[i].enter(Phase::Set, t_s);
-                    }
-                }
+                Phase::Setting => self.end_setting(i, t_s, since),
+                Phase::Lowering => self.end_lowering(i, t_s, since),
+                Phase::Pulling => self.end_pull(i, t_s),
+                Phase::Pushing => self.end_push(i, t_s),
                 Phase::Set => {}
             }
         }
         self.sequence_groups(t_s);
+    }
+
+    /// A setting support is set once both legs reach the set pressure (or after the timeout).
+    fn end_setting(&mut self, i: usize, t_s: f64, since: f64) {
+        if self.modes[i] != Mode::Full {
+            return;
+        }
+        if self.legs_set(i) {
+            self.cycles[i].enter(Phase::Set, t_s);
+        } else if since > LEG_TIMEOUT_S {
+            self.events.push(format!(
+                "{t_s:.3} s: support {i} did not reach set pressure in {LEG_TIMEOUT_S} s"
+            ));
+            self.cycles[i].enter(Phase::Set, t_s);
+        }
+    }
+
+    /// A lowered support starts its pull once both legs are down (or after the timeout).
+    fn end_lowering(&mut self, i: usize, t_s: f64, since: f64) {
+        let down = self.legs_down(i);
+        if down || since > LEG_TIMEOUT_S {
+            if !down {
+                self.events
+                    .push(format!("{t_s:.3} s: support {i} lowering timed out"));
+            }
+            self.cycles[i].enter(Phase::Pulling, t_s);
+            self.cycles[i].corrections = 0;
+            let step = if self.cfg.alignment.enabled {
+                // from the surveyed base to short of its line
+                let (base_x, _) = self.survey(i);
+                let to_line = self.alignment_target(i).0 - base_x;
+                (to_line - self.cfg.alignment.approach_short_m).max(0.0)
+            } else {
+                self.cfg.advance.step_m
+            };
+            let dur = self.cfg.advance.pull_duration_s;
+            self.start_pull(i, -step, dur, t_s);
+            let base_x = f64::from(
+                self.face.world.bodies[self.face.supports[i].base]
+                    .translation()
+                    .x,
+            );
+            self.pull_stats[i] = PullAccumulator::starting_at(base_x);
+        }
+    }
+
+    /// A pull ends once its reference has and the ram has settled, unless the alignment wants a
+    /// correction move.
+    fn end_pull(&mut self, i: usize, t_s: f64) {
+        let end = self.cycles[i]
+            .reference
+            .as_ref()
+            .map_or(t_s, |r| r.start_s + r.duration_s);
+        if t_s >= end + MOVE_SETTLE_S {
+            if self.align(i, t_s, false) {
+                return;
+            }
+            self.cycles[i].reference = None;
+            let base_x = f64::from(
+                self.face.world.bodies[self.face.supports[i].base]
+                    .translation()
+                    .x,
+            );
+            let st = &mut self.pull_stats[i];
+            st.travel = base_x - st.base_x0;
+            st.finished = true;
+            st.corrections = self.cycles[i].corrections;
+            let c = &mut self.cycles[i];
+            c.pulls += 1;
+            c.advanced_this_cycle = true;
+            c.pulled_stroke_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+            c.enter(Phase::Setting, t_s);
+        }
+    }
+
+    /// A push ends once the front has passed and the ram has settled, unless the alignment wants
+    /// a correction move.
+    fn end_push(&mut self, i: usize, t_s: f64) {
+        let seq = &self.sequencer;
+        let front = seq.front.sample(t_s).position_m;
+        let home = front >= self.face.supports[i].y_m + self.snake_length_m();
+        let front_end = seq.front.start_s + seq.front.duration_s;
+        let correction_end = self.cycles[i]
+            .reference
+            .as_ref()
+            .map_or(front_end, |r| r.start_s + r.duration_s);
+        if home && seq.front_idle(t_s) && t_s >= front_end.max(correction_end) + MOVE_SETTLE_S {
+            if self.align(i, t_s, true) {
+                return;
+            }
+            self.cycles[i].reference = None;
+            self.cycles[i].pushed_this_cycle = true;
+            self.cycles[i].enter(Phase::Set, t_s);
+        }
     }
 
     /// An externally driven support: set, then (if asked) lowered and left down, its ram
