@@ -55,11 +55,7 @@ pub fn bench_friction_dir() -> PathBuf {
     if let Ok(d) = std::env::var("FACETWIN_BENCH_DIR") {
         return PathBuf::from(d);
     }
-    let local = PathBuf::from("assets/bench");
-    if local.is_dir() {
-        return local;
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bench")
+    crate::assets::dir("bench")
 }
 
 /// The shipped default face scenario.
@@ -121,11 +117,7 @@ pub const RERUN_APP_ID: &str = "facetwin";
 /// The folder of the shipped scenarios (`assets/scenarios` beside the crate, or next to the
 /// current directory when the binary runs elsewhere).
 pub fn scenarios_dir() -> PathBuf {
-    let local = PathBuf::from("assets/scenarios");
-    if local.is_dir() {
-        return local;
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios")
+    crate::assets::dir("scenarios")
 }
 
 /// `facetwin run <scenario> --out DIR [--save FILE | --connect [ADDR]]`: simulate on the

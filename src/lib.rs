@@ -12,6 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod app;
+pub mod assets;
 pub mod backend;
 pub mod bench;
 pub mod control;

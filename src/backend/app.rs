@@ -541,9 +541,5 @@ pub fn bench_rig(opts: &BenchRigOptions) -> Result<TimingReport, RigError> {
 
 /// Where the shipped rig maps live (`assets/rig`, beside the crate or the current directory).
 pub fn rig_dir() -> PathBuf {
-    let local = PathBuf::from("assets/rig");
-    if local.is_dir() {
-        return local;
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/rig")
+    crate::assets::dir("rig")
 }

@@ -807,15 +807,10 @@ impl FaceScenario {
 
 /// A relative path as given if it exists from here, else from the crate root.
 fn resolve(p: &Path) -> PathBuf {
-    if p.is_absolute() || p.exists() {
+    if p.is_absolute() {
         return p.to_path_buf();
     }
-    let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join(p);
-    if beside.exists() {
-        beside
-    } else {
-        p.to_path_buf()
-    }
+    crate::assets::locate(p).unwrap_or_else(|| p.to_path_buf())
 }
 
 /// Set `a.b.c = value` in `table`, creating the intermediate tables.

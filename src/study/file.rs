@@ -467,13 +467,5 @@ fn resolve_base(study: &Path, base: &Path) -> PathBuf {
     if beside.exists() {
         return beside;
     }
-    if base.exists() {
-        return base.to_path_buf();
-    }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(base);
-    if root.exists() {
-        root
-    } else {
-        beside
-    }
+    crate::assets::locate(base).unwrap_or(beside)
 }
