@@ -24,7 +24,7 @@ fn every_shipped_scenario_is_valid() {
     for entry in std::fs::read_dir(dir).expect("scenarios folder") {
         let path = entry.expect("entry").path();
         if path.extension().is_some_and(|e| e == "toml") {
-            if facetwin::app::is_face_scenario(&path) {
+            if facetwin::app::run::is_face_scenario(&path) {
                 facetwin::face::FaceScenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
             } else {
                 Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));

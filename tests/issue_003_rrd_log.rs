@@ -5,7 +5,8 @@
 //! `rerun rrd verify`. Without them these checks are skipped with a message, except under CI
 //! (`CI` set), where a missing rerun-sdk fails the test.
 
-use facetwin::app::{self, AppError};
+use facetwin::app::run::{run_face_scenario, run_scenario};
+use facetwin::app::AppError;
 use facetwin::recording_log::{
     entity_path, log_recording, Axis, LogError, LogTarget, Pose, RunLogger, Shape,
 };
@@ -128,7 +129,7 @@ fn standalone_run_reads_back_equal_to_its_csv() {
     let scenario = short_scenario(dir.path());
     let out = dir.path().join("out");
     let rrd = dir.path().join("run.rrd");
-    app::run_scenario(&scenario, &out, None, Some(&LogTarget::File(rrd.clone())))
+    run_scenario(&scenario, &out, None, Some(&LogTarget::File(rrd.clone())))
         .expect("run the short scenario");
     let size = std::fs::metadata(&rrd).expect("rrd written").len();
     assert!(size > 1000, "rrd is only {size} bytes");
@@ -151,7 +152,7 @@ fn run_failing_after_logging_leaves_a_complete_rrd() {
     let blocked = dir.path().join("not_a_folder");
     std::fs::write(&blocked, "").expect("write file");
     let rrd = dir.path().join("failed.rrd");
-    let err = app::run_scenario(
+    let err = run_scenario(
         &scenario,
         &blocked,
         None,
@@ -164,7 +165,7 @@ fn run_failing_after_logging_leaves_a_complete_rrd() {
     }
     // The same run's CSV, written elsewhere, is the reference for the failed run's log.
     let good = dir.path().join("good");
-    app::run_scenario(&scenario, &good, None, None).expect("run without a log");
+    run_scenario(&scenario, &good, None, None).expect("run without a log");
     let mut args = standalone_expectations(&good.join("timeseries.csv"));
     args.extend(["--text", "/events", "--text-contains", "cannot write"].map(String::from));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -432,7 +433,7 @@ fn a_face_run_logs_geometry_transforms_and_cylinder_scalars() {
     // the recording goes into the output folder, which does not exist yet
     let out = dir.path().join("out");
     let rrd = out.join("run.rrd");
-    app::run_face_scenario(&scenario, &out, None, Some(&LogTarget::File(rrd.clone())))
+    run_face_scenario(&scenario, &out, None, Some(&LogTarget::File(rrd.clone())))
         .expect("face run");
     if !rerun_sdk_available() {
         return;

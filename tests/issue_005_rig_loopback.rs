@@ -17,9 +17,8 @@
 //!
 //! Request loops are bounded: each run has a fixed number of samples, every request a timeout.
 
-use facetwin::backend::app::{
-    self, drive_rig, drive_rig_with, in_process_reference, write_rig_logs,
-};
+use facetwin::app::rig::{self, drive_rig, drive_rig_with, in_process_reference, write_rig_logs};
+use facetwin::app::rig_dir;
 use facetwin::backend::modbus::{ChannelMap, Clocking, Emulator, EmulatorConfig, Fault};
 use facetwin::backend::{SimulatedClock, TripReason};
 use facetwin::scenario::{NoiseKind, Scenario};
@@ -33,7 +32,7 @@ use std::time::Duration;
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn map() -> ChannelMap {
-    let mut m = ChannelMap::load(&app::rig_dir().join("paper-rig.toml")).expect("shipped map");
+    let mut m = ChannelMap::load(&rig_dir().join("paper-rig.toml")).expect("shipped map");
     // CI shares its cores: a slow reply or a late emulator step is a scheduling hiccup there,
     // not a fault.
     m.read_timeout_s = 0.05;
@@ -172,7 +171,7 @@ fn free_running_modbus_run_stays_within_one_cycle_of_latency_of_the_in_process_r
         one_rms * 1e6,
         2 + stall,
         two_max * 1e6,
-        app::TimingReport::of(&run.timing).to_text()
+        rig::TimingReport::of(&run.timing).to_text()
     );
     assert!(
         d_rms <= one_rms + 0.2e-3,
@@ -209,7 +208,7 @@ fn run_with_fault(spec: &str, clocking: Clocking) -> FaultRun {
             };
             let outcome =
                 drive_rig_with(&m, &s, emu.addr(), true, None, &mut clock).expect("connects");
-            app::RigRun {
+            rig::RigRun {
                 outcome,
                 timing: Default::default(),
             }

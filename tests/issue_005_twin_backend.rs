@@ -5,7 +5,7 @@
 //! conversions (16-bit positions over 1 m: 15.3 µm per count) and command limits: both see the
 //! same counts, so the bound is 3 counts at every sample, as for the standalone plant.
 
-use facetwin::backend::app::{drive_rig_with, in_process_twin_reference, twin_plant};
+use facetwin::app::rig::{drive_rig_with, in_process_twin_reference, twin_plant};
 use facetwin::backend::modbus::{ChannelMap, Clocking, Emulator, EmulatorConfig};
 use facetwin::backend::{Backend, SimulatedClock, TwinBackend};
 use facetwin::face::FaceScenario;

@@ -481,7 +481,7 @@ fn check_map(m: &ChannelMap) -> Result<(), TestCaseError> {
 #[test]
 fn mutated_cylinder_and_face_scenarios_load_or_fail_cleanly() {
     for file in shipped("assets/scenarios") {
-        if facetwin::app::is_face_scenario(&file) {
+        if facetwin::app::run::is_face_scenario(&file) {
             fuzz(
                 &file,
                 CASES_PER_FILE,

@@ -10,7 +10,6 @@
 //! hardware, where time passes by itself). Limits are decorators around any backend
 //! ([`limits::CommandLimiter`]); the safety checks live in [`watchdog::Watchdog`].
 
-pub mod app;
 pub mod clock;
 pub mod delay;
 pub mod limits;

@@ -1,45 +1,17 @@
-//! The commands behind the binary: each takes parsed arguments and does the work, so the binary
-//! only parses (and everything here is testable).
+//! `facetwin run` and `facetwin paper`: a face scenario through the twin (in the viewer when a
+//! display is present, else headless with a rerun log), a cylinder scenario on the standalone
+//! plant or on the twin's rams, and the paper's six cases.
 
+use super::{scenarios_dir, AppError, RERUN_APP_ID};
 use crate::face::rerun_log::RerunObserver;
-use crate::face::{run_face, CsvObserver, FaceMetrics, FaceRunError, FaceScenario, FaceSim};
+use crate::face::{run_face, CsvObserver, FaceMetrics, FaceScenario, FaceSim};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
-use crate::paper::{self, CaseResult, PaperError};
-use crate::recording_log::{self, entity_path, LogError, LogTarget, RunLogger};
-use crate::scenario::{ControllerKind, Scenario, ScenarioError};
+use crate::paper::{self, CaseResult};
+use crate::recording_log::{self, entity_path, LogTarget, RunLogger};
+use crate::scenario::{ControllerKind, Scenario};
 use crate::sim;
-use std::path::{Path, PathBuf};
-
-/// Why a command failed.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum AppError {
-    /// Bad scenario.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// Results could not be written.
-    #[error(transparent)]
-    Output(#[from] OutputError),
-    /// The paper reproduction failed.
-    #[error(transparent)]
-    Paper(#[from] PaperError),
-    /// A face run failed (its results up to the failure are written).
-    #[error(transparent)]
-    Face(#[from] FaceRunError),
-    /// The face model could not be built.
-    #[error(transparent)]
-    Model(#[from] crate::twin::TwinError),
-    /// The run log could not be opened or written.
-    #[error(transparent)]
-    Log(#[from] LogError),
-    /// The twin backend could not be built.
-    #[error(transparent)]
-    TwinBackend(#[from] crate::backend::twin::TwinBackendError),
-    /// A backend stopped a run (its results up to there are written).
-    #[error("{0}")]
-    Stopped(String),
-}
+use std::path::Path;
 
 /// What `facetwin run` ran.
 pub enum RunOutcome {
@@ -47,20 +19,6 @@ pub enum RunOutcome {
     Cylinders(RunMetrics),
     /// A face scenario.
     Face(Box<FaceMetrics>),
-}
-
-/// Where the benchmark scene's friction draws live: `assets/bench/friction_N{N}.txt`, the same
-/// draws the reference engines used (`FACETWIN_BENCH_DIR` overrides).
-pub fn bench_friction_dir() -> PathBuf {
-    if let Ok(d) = std::env::var("FACETWIN_BENCH_DIR") {
-        return PathBuf::from(d);
-    }
-    crate::assets::dir("bench")
-}
-
-/// The shipped default face scenario.
-pub fn default_face_scenario() -> PathBuf {
-    scenarios_dir().join("face-30.toml")
 }
 
 /// Whether a scenario file describes a face (it has a top-level `supports` key).
@@ -109,15 +67,6 @@ pub fn run_face_scenario(
         None => run_face(&mut sim, &mut [&mut csv])?,
     }
     Ok(sim.metrics())
-}
-
-/// The rerun application id of everything facetwin logs (the viewer groups recordings by it).
-pub const RERUN_APP_ID: &str = "facetwin";
-
-/// The folder of the shipped scenarios (`assets/scenarios` beside the crate, or next to the
-/// current directory when the binary runs elsewhere).
-pub fn scenarios_dir() -> PathBuf {
-    crate::assets::dir("scenarios")
 }
 
 /// `facetwin run <scenario> --out DIR [--save FILE | --connect [ADDR]]`: simulate on the
@@ -252,4 +201,9 @@ fn open_logger(log: Option<&LogTarget>) -> Result<Option<RunLogger>, AppError> {
 /// `facetwin paper --out DIR`: the six reproduction cases, plots and `summary.md`.
 pub fn run_paper(out: &Path) -> Result<(Vec<CaseResult>, String), AppError> {
     Ok(paper::run_all(&scenarios_dir(), out)?)
+}
+
+/// The rerun log of a headless run: `log` when given, else `DIR/run.rrd` for a face scenario.
+pub fn headless_log(face: bool, out: &Path, log: Option<LogTarget>) -> Option<LogTarget> {
+    log.or_else(|| face.then(|| LogTarget::File(out.join("run.rrd"))))
 }

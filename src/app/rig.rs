@@ -1,13 +1,13 @@
 //! The rig commands behind the binary: `rig-emulator`, `rig` and `bench rig`. Each takes parsed
 //! arguments and does the work, so the binary only parses.
 
-use super::clock::{LoopTiming, RealTimeClock, TimingSummary};
-use super::limits::CommandLimiter;
-use super::modbus::{
+use crate::backend::clock::{LoopTiming, RealTimeClock, TimingSummary};
+use crate::backend::limits::CommandLimiter;
+use crate::backend::modbus::{
     ChannelMap, Clocking, DaqModel, Emulator, EmulatorConfig, Fault, MapError, ModbusBackend,
 };
-use super::watchdog::{TripReason, Watchdog};
-use super::{BackendError, Pacer, PlantBackend, SimulatedClock, TwinBackend};
+use crate::backend::watchdog::{TripReason, Watchdog};
+use crate::backend::{BackendError, Pacer, PlantBackend, SimulatedClock, TwinBackend};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::scenario::{ControllerKind, NoiseKind, Scenario, ScenarioError};
@@ -47,7 +47,7 @@ pub enum RigError {
     Backend(#[from] BackendError),
     /// The emulator could not start.
     #[error(transparent)]
-    Emulator(#[from] super::modbus::emulator::EmulatorError),
+    Emulator(#[from] crate::backend::modbus::emulator::EmulatorError),
     /// Results could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -228,7 +228,7 @@ pub fn drive_rig(
 }
 
 /// [`drive_rig`] with any pacer (a lockstep emulator can be driven as fast as it answers with
-/// [`super::SimulatedClock`]).
+/// [`SimulatedClock`]).
 pub fn drive_rig_with(
     map: &ChannelMap,
     scenario: &Scenario,
@@ -537,9 +537,4 @@ pub fn bench_rig(opts: &BenchRigOptions) -> Result<TimingReport, RigError> {
         return Err(tripped(trip, &run.outcome, "(bench: none)".into()));
     }
     Ok(TimingReport::of(&run.timing))
-}
-
-/// Where the shipped rig maps live (`assets/rig`, beside the crate or the current directory).
-pub fn rig_dir() -> PathBuf {
-    crate::assets::dir("rig")
 }

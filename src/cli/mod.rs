@@ -1,0 +1,356 @@
+//! The binary's command line: every subcommand and flag as clap parses them (a module of the
+//! binary, not of the library). [`values`] checks the numbers a flag takes.
+
+pub(crate) mod values;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use facetwin::backend::modbus::Fault;
+use facetwin::render::CameraSpec;
+use facetwin::scenario::ControllerKind;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use values::{
+    parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s, parse_size,
+    parse_supports, parse_time_s,
+};
+
+#[derive(Parser)]
+#[command(
+    name = "facetwin",
+    version,
+    about = "Digital twin of a longwall face's hydraulic support group"
+)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Option<Command>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum ControllerArg {
+    Pi,
+    Roc,
+}
+
+impl From<ControllerArg> for ControllerKind {
+    fn from(c: ControllerArg) -> Self {
+        match c {
+            ControllerArg::Pi => ControllerKind::Pi,
+            ControllerArg::Roc => ControllerKind::Roc,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Run a scenario: a face scenario through the twin (default: the shipped 30-support face),
+    /// a cylinder scenario on the standalone plant. Writes CSV and metrics.json into --out.
+    Run(RunArgs),
+    /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
+    Paper {
+        /// Output folder.
+        #[arg(long, default_value = "out/paper")]
+        out: PathBuf,
+    },
+    /// Serve a rig's Modbus TCP register map from a simulated rig (commissioning, CI).
+    RigEmulator(RigEmulatorArgs),
+    /// Run PI or ROC against a rig over Modbus TCP; without --arm it only reads and reports.
+    Rig(RigArgs),
+    /// Render one frame of a face offscreen to a PNG (no display needed).
+    Snapshot(SnapshotArgs),
+    /// Open the interactive viewer (falls back to a snapshot when there is no display).
+    View(ViewArgs),
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+    /// What-if studies of face straightness: run, merge, export, report.
+    Study {
+        #[command(subcommand)]
+        what: StudyWhat,
+    },
+}
+
+#[derive(Args)]
+pub(crate) struct RunArgs {
+    /// Scenario file (TOML); default assets/scenarios/face-30.toml.
+    pub(crate) scenario: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/run")]
+    pub(crate) out: PathBuf,
+    /// Run without a window even if a display is present.
+    #[arg(long)]
+    pub(crate) headless: bool,
+    /// Use this controller instead of the scenario's.
+    #[arg(long, value_enum)]
+    pub(crate) controller: Option<ControllerArg>,
+    /// Also log the run to this rerun file (.rrd). A face run with neither --save nor
+    /// --connect saves DIR/run.rrd.
+    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
+    pub(crate) save: Option<PathBuf>,
+    /// Also stream the run to a running rerun viewer (default 127.0.0.1:9876, or
+    /// host:port, or a rerun+http://…/proxy URL).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1)]
+    pub(crate) connect: Option<Option<String>>,
+    /// Scripted viewer input for a windowed face run (see the renderer's script format).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) script: Option<PathBuf>,
+    /// Drive a cylinder scenario's cylinders on the rapier twin instead of the standalone
+    /// plant: the rams of lowered supports of this face scenario (default face-30.toml).
+    #[arg(long, value_name = "FACE", num_args = 0..=1)]
+    pub(crate) twin: Option<Option<PathBuf>>,
+    /// Which supports' rams the twin drives (comma-separated; default the middle ones).
+    #[arg(long, value_name = "I,J,…", value_delimiter = ',', requires = "twin")]
+    pub(crate) twin_supports: Vec<usize>,
+}
+
+#[derive(Args)]
+pub(crate) struct RigEmulatorArgs {
+    /// Channel map (TOML), e.g. assets/rig/paper-rig.toml.
+    #[arg(long)]
+    pub(crate) map: PathBuf,
+    /// Address to listen on (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1:5020")]
+    pub(crate) listen: SocketAddr,
+    /// Scenario giving the plant, loads and sensor noise.
+    #[arg(long, default_value = "assets/scenarios/paper-rig.toml")]
+    pub(crate) scenario: PathBuf,
+    /// Step the plant once per client cycle instead of on the clock.
+    #[arg(long)]
+    pub(crate) lockstep: bool,
+    /// Uniform sensor noise amplitude [m] (0 = none, at most 0.01), instead of the
+    /// scenario's.
+    #[arg(long, value_parser = parse_noise_m)]
+    pub(crate) noise_m: Option<f64>,
+    /// Extra delay of every reply [ms] (0 to 5000).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_latency_ms)]
+    pub(crate) latency_ms: f64,
+    /// Fault to inject: drop@T[:D], delay@T:X[:D], freeze@T:CYLINDER, disconnect@T
+    /// (times in seconds of plant time). Repeatable.
+    #[arg(long = "fault")]
+    pub(crate) faults: Vec<Fault>,
+    /// Stop after this many seconds (default: at Ctrl-C; at most a day).
+    #[arg(long, value_parser = parse_run_s)]
+    pub(crate) duration_s: Option<f64>,
+    /// Serve the rapier twin of this face scenario (default face-30.toml) instead of the
+    /// standalone plant: the rams of lowered supports are the rig's cylinders.
+    #[arg(long, value_name = "FACE", num_args = 0..=1)]
+    pub(crate) twin: Option<Option<PathBuf>>,
+    /// Which supports' rams the twin serves (comma-separated; default the middle ones).
+    #[arg(long, value_name = "I,J,…", value_delimiter = ',', requires = "twin")]
+    pub(crate) twin_supports: Vec<usize>,
+}
+
+#[derive(Args)]
+pub(crate) struct RigArgs {
+    /// Channel map (TOML).
+    #[arg(long)]
+    pub(crate) map: PathBuf,
+    /// Scenario (controller, gains, reference, duration).
+    #[arg(long)]
+    pub(crate) scenario: PathBuf,
+    /// Device address.
+    #[arg(long, default_value = "127.0.0.1:5020")]
+    pub(crate) connect: SocketAddr,
+    /// Enable and write the valve outputs.
+    #[arg(long)]
+    pub(crate) arm: bool,
+    /// Use this controller instead of the scenario's.
+    #[arg(long, value_enum)]
+    pub(crate) controller: Option<ControllerArg>,
+    /// Run length [s] instead of the scenario's (at most a day).
+    #[arg(long, value_parser = parse_run_s)]
+    pub(crate) duration_s: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "out/rig")]
+    pub(crate) out: PathBuf,
+}
+
+#[derive(Args)]
+pub(crate) struct SnapshotArgs {
+    /// Face scenario to simulate up to --at (default: a synthetic demo face).
+    pub(crate) scenario: Option<PathBuf>,
+    /// Draw a synthetic face of this many supports (1 to 300).
+    #[arg(long, default_value_t = 30, value_parser = parse_supports)]
+    pub(crate) demo_supports: usize,
+    /// Simulated time of the frame, s (0 to a day).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_time_s)]
+    pub(crate) at: f64,
+    /// Output PNG.
+    #[arg(long)]
+    pub(crate) out: PathBuf,
+    /// Image size, WIDTHxHEIGHT px (1 to 8192 a side).
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub(crate) size: (u32, u32),
+    /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: an overview.
+    #[arg(long, value_parser = CameraSpec::parse, allow_hyphen_values = true)]
+    pub(crate) camera: Option<CameraSpec>,
+}
+
+#[derive(Args)]
+pub(crate) struct ViewArgs {
+    /// Face scenario to simulate in the window (default: a synthetic demo face).
+    pub(crate) scenario: Option<PathBuf>,
+    /// Draw a synthetic face of this many supports (1 to 300).
+    #[arg(long, default_value_t = 30, value_parser = parse_supports)]
+    pub(crate) demo_supports: usize,
+    /// Scripted input, one step per frame (see the renderer's script format).
+    #[arg(long)]
+    pub(crate) script: Option<PathBuf>,
+    /// Window size, WIDTHxHEIGHT logical px (1 to 8192 a side).
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub(crate) size: (u32, u32),
+    /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: an overview.
+    #[arg(long, value_parser = CameraSpec::parse, allow_hyphen_values = true)]
+    pub(crate) camera: Option<CameraSpec>,
+    /// Where the headless fallback writes its picture.
+    #[arg(long, default_value = "out/view.png")]
+    pub(crate) headless_out: PathBuf,
+    /// At most this many MSAA samples, 1 to 16 (default: 4 where supported).
+    #[arg(long, value_parser = parse_msaa)]
+    pub(crate) msaa: Option<u32>,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum StudyWhat {
+    /// Run a study's cases in parallel into a results database; finished cases are skipped,
+    /// so running it again resumes.
+    Run(StudyRunArgs),
+    /// Merge results databases of one study (e.g. its shards) into one.
+    Merge {
+        /// Databases to merge.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The merged database (created if missing).
+        #[arg(long)]
+        into: PathBuf,
+    },
+    /// Export one CSV row per case: its parameters and metrics.
+    Export {
+        /// Results database.
+        #[arg(long)]
+        db: PathBuf,
+        /// CSV file to write.
+        #[arg(long)]
+        csv: PathBuf,
+    },
+    /// Write report.md, report.html and plots (PNG and SVG).
+    Report(StudyReportArgs),
+}
+
+#[derive(Args)]
+pub(crate) struct StudyRunArgs {
+    /// Study file (TOML), e.g. assets/studies/pi-vs-roc.toml.
+    pub(crate) study: PathBuf,
+    /// Results database (SQLite; created if missing).
+    #[arg(long)]
+    pub(crate) db: PathBuf,
+    /// Run only shard K of N (cases whose id mod N is K − 1), e.g.
+    /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "K/N")]
+    pub(crate) shard: Option<String>,
+    /// Worker threads, up to 1024 (default 0: every core).
+    #[arg(long, default_value_t = 0, value_parser = parse_jobs)]
+    pub(crate) jobs: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub(crate) quiet: bool,
+}
+
+#[derive(Args)]
+pub(crate) struct StudyReportArgs {
+    /// Results database.
+    #[arg(long)]
+    pub(crate) db: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/study-report")]
+    pub(crate) out: PathBuf,
+    /// Response to analyse (a case metric column).
+    #[arg(long, default_value = "conveyor_lsq_max_mm")]
+    pub(crate) response: String,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum BenchWhat {
+    /// The engine-neutral benchmark face of bench/SCENE.md (boxes and joints, no URDF).
+    Face(BenchFaceArgs),
+    /// The face twin's cost against the length of the face: the default face scenario built
+    /// with each N supports and stepped for the same simulated time (build timed apart).
+    FaceScaling(BenchFaceScalingArgs),
+    /// The 200 Hz rig loop over loopback Modbus TCP against the emulator: period jitter and
+    /// read→write latency.
+    Rig(BenchRigArgs),
+    /// Offscreen frame times of the renderer on a synthetic face (or a face scenario's twin).
+    Render(BenchRenderArgs),
+}
+
+#[derive(Args)]
+pub(crate) struct BenchFaceArgs {
+    /// Number of supports (1 to 300).
+    #[arg(long, default_value_t = 10, value_parser = parse_supports)]
+    pub(crate) supports: usize,
+    /// free (chained pans) or held (pans welded to the world).
+    #[arg(long, default_value = "held")]
+    pub(crate) variant: String,
+    /// hyd (cylinder + PI) or const (−3 kN).
+    #[arg(long, default_value = "hyd")]
+    pub(crate) mode: String,
+    /// Simulated seconds (default 7 for hyd, 2 for const; at most a day).
+    #[arg(long, value_parser = parse_run_s)]
+    pub(crate) seconds: Option<f64>,
+    /// Folder with friction_N{N}.txt (default: assets/bench).
+    #[arg(long)]
+    pub(crate) friction_dir: Option<PathBuf>,
+    /// Print only the JSON line.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(Args)]
+pub(crate) struct BenchFaceScalingArgs {
+    /// Face lengths, comma-separated (each 1 to 300).
+    #[arg(long, value_delimiter = ',', default_value = "30,300", value_parser = parse_supports)]
+    pub(crate) supports: Vec<usize>,
+    /// Simulated seconds per face (at most a day).
+    #[arg(long, default_value_t = 30.0, value_parser = parse_run_s)]
+    pub(crate) seconds: f64,
+    /// Face scenario to start from (default: the shipped face-30.toml).
+    #[arg(long)]
+    pub(crate) scenario: Option<PathBuf>,
+    /// Print only the JSON line.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(Args)]
+pub(crate) struct BenchRigArgs {
+    /// Channel map (TOML).
+    #[arg(long, default_value = "assets/rig/paper-rig.toml")]
+    pub(crate) map: PathBuf,
+    /// Scenario for the controllers and the emulated plant.
+    #[arg(long, default_value = "assets/scenarios/paper-rig.toml")]
+    pub(crate) scenario: PathBuf,
+    /// How long to run [s] (at most a day).
+    #[arg(long, default_value_t = 10.0, value_parser = parse_run_s)]
+    pub(crate) duration_s: f64,
+}
+
+#[derive(Args)]
+pub(crate) struct BenchRenderArgs {
+    /// Supports on the face (1 to 300).
+    #[arg(long, default_value_t = 150, value_parser = parse_supports)]
+    pub(crate) supports: usize,
+    /// Time the twin of this face scenario instead (with `supports` overriding its count):
+    /// each frame steps the simulation by 1/60 s and draws it.
+    #[arg(long)]
+    pub(crate) scenario: Option<PathBuf>,
+    /// Frames timed (1 to 100000).
+    #[arg(long, default_value_t = 120, value_parser = parse_frames)]
+    pub(crate) frames: usize,
+    /// Frame size, WIDTHxHEIGHT px.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub(crate) size: (u32, u32),
+    /// At most this many MSAA samples, 1 to 16 (default: 4 where supported).
+    #[arg(long, value_parser = parse_msaa)]
+    pub(crate) msaa: Option<u32>,
+}
