@@ -37,13 +37,7 @@ pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 /// A number from `lo` to `hi` (`open_lo`: above `lo`); `unit` for the message.
-fn number_in(
-    s: &str,
-    lo: f64,
-    open_lo: bool,
-    hi: f64,
-    unit: &str,
-) -> Result<f64, String> {
+fn number_in(s: &str, lo: f64, open_lo: bool, hi: f64, unit: &str) -> Result<f64, String> {
     let v: f64 = s
         .trim()
         .parse()

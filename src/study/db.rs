@@ -5,84 +5,17 @@
 //! study's name, definition and a hash of its base scenario and case list: a database only
 //! ever holds one study. Tables and columns: `docs/studies.md`.
 
+use super::case_metrics::{column_names, CaseMetrics, Column};
 use super::{Case, CaseResult, Study, StudyError};
-use crate::face::FaceMetrics;
 use rusqlite::{params, Connection, OptionalExtension};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
-/// Case-level figures, in column order: the final cycle's straightness, the worst pull and
-/// sync errors over all cycles, the mean pull RMS error and the mean base travel.
-pub const CASE_METRICS: [&str; 13] = [
-    "conveyor_ht_max_mm",
-    "conveyor_ht_rms_mm",
-    "conveyor_lsq_max_mm",
-    "conveyor_lsq_rms_mm",
-    "supports_ht_max_mm",
-    "supports_ht_rms_mm",
-    "supports_lsq_max_mm",
-    "supports_lsq_rms_mm",
-    "pull_max_error_mm",
-    "pull_rms_error_mm",
-    "sync_max_mm",
-    "sync_mean_mm",
-    "mean_base_travel_mm",
-];
-
-/// Per-cycle figures: the case metrics without the mean base travel.
-const CYCLE_METRICS: &[&str] = CASE_METRICS.split_last().expect("not empty").1;
-
-fn cycle_values(c: &crate::face::run::CycleMetrics) -> [f64; 12] {
-    let n = c.pulls.len().max(1) as f64;
-    [
-        c.conveyor.head_tail_max_mm,
-        c.conveyor.head_tail_rms_mm,
-        c.conveyor.lsq_max_mm,
-        c.conveyor.lsq_rms_mm,
-        c.supports.head_tail_max_mm,
-        c.supports.head_tail_rms_mm,
-        c.supports.lsq_max_mm,
-        c.supports.lsq_rms_mm,
-        c.pulls
-            .iter()
-            .map(|p| p.max_abs_error_mm)
-            .fold(0.0, f64::max),
-        c.pulls.iter().map(|p| p.rms_error_mm).sum::<f64>() / n,
-        c.sync_max_abs_mm,
-        c.sync_mean_abs_mm,
-    ]
-}
-
-/// The case-level values of [`CASE_METRICS`] (None before any cycle finished).
-pub fn case_values(m: &FaceMetrics) -> [Option<f64>; 13] {
-    let mut out = [None; 13];
-    let Some(last) = m.cycles.last() else {
-        return out;
-    };
-    let v = cycle_values(last);
-    for k in 0..8 {
-        out[k] = Some(v[k]);
-    }
-    let pulls: Vec<_> = m.cycles.iter().flat_map(|c| c.pulls.iter()).collect();
-    out[8] = Some(pulls.iter().map(|p| p.max_abs_error_mm).fold(0.0, f64::max));
-    out[9] = Some(pulls.iter().map(|p| p.rms_error_mm).sum::<f64>() / pulls.len().max(1) as f64);
-    out[10] = Some(
-        m.cycles
-            .iter()
-            .map(|c| c.sync_max_abs_mm)
-            .fold(0.0, f64::max),
-    );
-    out[11] =
-        Some(m.cycles.iter().map(|c| c.sync_mean_abs_mm).sum::<f64>() / m.cycles.len() as f64);
-    out[12] = Some(m.mean_base_travel_mm);
-    out
-}
-
 fn schema() -> String {
-    let cols = |names: &[&str]| {
-        names
+    let cols = |columns: &[Column]| {
+        columns
             .iter()
-            .map(|n| format!("{n} REAL"))
+            .map(|c| format!("{} REAL", c.name))
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -106,8 +39,8 @@ fn schema() -> String {
          CREATE TABLE IF NOT EXISTS offsets (
              case_id INTEGER NOT NULL, support INTEGER NOT NULL, base_offset_mm REAL,
              pan_offset_mm REAL, PRIMARY KEY (case_id, support));",
-        cols(&CASE_METRICS),
-        cols(CYCLE_METRICS)
+        cols(&CaseMetrics::COLUMNS),
+        cols(CaseMetrics::CYCLE_COLUMNS)
     )
 }
 
@@ -286,8 +219,8 @@ impl ResultsDb {
         };
         let tx = self.conn.transaction().map_err(e)?;
         let m = r.metrics.as_ref();
-        let values = m.map(case_values).unwrap_or([None; 13]);
-        let placeholders = (1..=CASE_METRICS.len() + 13)
+        let values = m.map(CaseMetrics::of_face).unwrap_or_default();
+        let placeholders = (1..=CaseMetrics::COLUMNS.len() + 13)
             .map(|k| format!("?{k}"))
             .collect::<Vec<_>>()
             .join(", ");
@@ -295,7 +228,7 @@ impl ResultsDb {
             "INSERT OR IGNORE INTO cases (id, point, replicate, seed, controller, supports, \
              stable, error, cycles_done, simulated_s, steps, events, {}, wall_secs) \
              VALUES ({placeholders})",
-            CASE_METRICS.join(", ")
+            column_names(&CaseMetrics::COLUMNS)
         );
         let mut args: Vec<rusqlite::types::Value> = vec![
             (r.case.id as i64).into(),
@@ -311,7 +244,11 @@ impl ResultsDb {
             (m.map_or(0, |m| m.steps) as i64).into(),
             (m.map_or(0, |m| m.events.len()) as i64).into(),
         ];
-        args.extend(values.iter().map(|v| rusqlite::types::Value::from(*v)));
+        args.extend(
+            values
+                .values(&CaseMetrics::COLUMNS)
+                .map(rusqlite::types::Value::from),
+        );
         args.push(r.wall_secs.into());
         let inserted = tx
             .execute(&sql, rusqlite::params_from_iter(args))
@@ -330,8 +267,8 @@ impl ResultsDb {
         if let Some(m) = m {
             let sql = format!(
                 "INSERT INTO cycles (case_id, cycle, end_s, {}) VALUES (?1, ?2, ?3, {})",
-                CYCLE_METRICS.join(", "),
-                (4..4 + CYCLE_METRICS.len())
+                column_names(CaseMetrics::CYCLE_COLUMNS),
+                (4..4 + CaseMetrics::CYCLE_COLUMNS.len())
                     .map(|k| format!("?{k}"))
                     .collect::<Vec<_>>()
                     .join(", ")
@@ -340,9 +277,9 @@ impl ResultsDb {
                 let mut a: Vec<rusqlite::types::Value> =
                     vec![id.into(), (c.cycle as i64).into(), c.end_s.into()];
                 a.extend(
-                    cycle_values(c)
-                        .iter()
-                        .map(|v| rusqlite::types::Value::from(*v)),
+                    CaseMetrics::of_cycle(c)
+                        .values(CaseMetrics::CYCLE_COLUMNS)
+                        .map(rusqlite::types::Value::from),
                 );
                 tx.execute(&sql, rusqlite::params_from_iter(a)).map_err(e)?;
                 for p in &c.pulls {
@@ -390,14 +327,14 @@ impl ResultsDb {
         let sql = format!(
             "SELECT id, point, replicate, seed, controller, supports, stable, error, \
              cycles_done, simulated_s, steps, events, {}, wall_secs FROM cases ORDER BY id",
-            CASE_METRICS.join(", ")
+            column_names(&CaseMetrics::COLUMNS)
         );
         let mut st = self.conn.prepare(&sql).map_err(|e| self.err(e))?;
         let mut rows: Vec<CaseRow> = st
             .query_map([], |r| {
-                let mut metrics = [None; 13];
-                for (k, m) in metrics.iter_mut().enumerate() {
-                    *m = r.get::<_, Option<f64>>(12 + k)?;
+                let mut metrics = CaseMetrics::default();
+                for c in &CaseMetrics::COLUMNS {
+                    (c.set)(&mut metrics, r.get(c.name)?);
                 }
                 Ok(CaseRow {
                     id: r.get::<_, i64>(0)? as u64,
@@ -413,7 +350,7 @@ impl ResultsDb {
                     steps: r.get::<_, i64>(10)? as u64,
                     events: r.get::<_, i64>(11)? as u64,
                     metrics,
-                    wall_secs: r.get(12 + CASE_METRICS.len())?,
+                    wall_secs: r.get("wall_secs")?,
                     params: Vec::new(),
                 })
             })
@@ -563,8 +500,8 @@ pub struct CaseRow {
     pub steps: u64,
     /// Events (slips, timeouts).
     pub events: u64,
-    /// [`CASE_METRICS`] values.
-    pub metrics: [Option<f64>; 13],
+    /// The case's figures.
+    pub metrics: CaseMetrics,
     /// Wall time of the case [s].
     pub wall_secs: f64,
     /// Axis values.
@@ -572,14 +509,6 @@ pub struct CaseRow {
 }
 
 impl CaseRow {
-    /// A [`CASE_METRICS`] value by name.
-    pub fn metric(&self, name: &str) -> Option<f64> {
-        CASE_METRICS
-            .iter()
-            .position(|n| *n == name)
-            .and_then(|k| self.metrics[k])
-    }
-
     /// An axis value.
     pub fn param(&self, key: &str) -> Option<&Param> {
         self.params.iter().find(|p| p.key == key)
@@ -595,7 +524,7 @@ fn csv_field(s: &str) -> String {
 }
 
 /// Write one CSV row per case: id, design point, replicate, seed, each axis, the outcome, the
-/// [`CASE_METRICS`], and the case's wall time (`wall_secs`, the only timing column).
+/// [`CaseMetrics`], and the case's wall time (`wall_secs`, the only timing column).
 pub fn export_csv(db: &ResultsDb, csv: &Path) -> Result<usize, StudyError> {
     let axes = db.axes()?;
     let rows = db.rows()?;
@@ -619,7 +548,7 @@ pub fn export_csv(db: &ResultsDb, csv: &Path) -> Result<usize, StudyError> {
         .iter()
         .map(|s| s.to_string()),
     );
-    header.extend(CASE_METRICS.iter().map(|s| s.to_string()));
+    header.extend(CaseMetrics::COLUMNS.iter().map(|c| c.name.to_string()));
     header.push("wall_secs".into());
     out.push_str(
         &header
@@ -648,7 +577,7 @@ pub fn export_csv(db: &ResultsDb, csv: &Path) -> Result<usize, StudyError> {
         f.push(r.simulated_s.to_string());
         f.push(r.steps.to_string());
         f.push(r.events.to_string());
-        f.extend(r.metrics.iter().map(|m| num(*m)));
+        f.extend(r.metrics.values(&CaseMetrics::COLUMNS).map(num));
         f.push(r.wall_secs.to_string());
         out.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
         out.push('\n');

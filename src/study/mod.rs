@@ -6,10 +6,12 @@
 //! - [`file`]: the study file and its validation;
 //! - [`design`]: which parameter values each case gets;
 //! - [`case`]: one case through the face twin;
+//! - [`case_metrics`]: the figures of a case, one database column each;
 //! - [`db`]: the results database (schema in `docs/studies.md`);
 //! - [`report`]: Markdown / HTML report with plots.
 
 pub mod case;
+pub mod case_metrics;
 pub mod db;
 pub mod design;
 pub mod file;

@@ -9,7 +9,8 @@
 //! (0: no effect; 1: the axis alone explains every difference), beside the range of the group
 //! means (max ȳ_g − min ȳ_g, mm). Failed cases are listed, not plotted.
 
-use super::db::{CaseRow, ResultsDb, CASE_METRICS};
+use super::case_metrics::{column_names, CaseMetrics};
+use super::db::{CaseRow, ResultsDb};
 use super::StudyError;
 use crate::output::OutputError;
 use plotters::coord::Shift;
@@ -115,7 +116,7 @@ fn groups<'a>(rows: &[&'a CaseRow], key: &str) -> Vec<(String, Vec<&'a CaseRow>)
 
 /// η² and the group-mean range of `key` for `response`.
 pub fn influence(rows: &[&CaseRow], key: &str, response: &str) -> Influence {
-    let y = |r: &CaseRow| r.metric(response).unwrap_or(0.0);
+    let y = |r: &CaseRow| r.metrics.get(response).unwrap_or(0.0);
     let n = rows.len().max(1) as f64;
     let mean = rows.iter().map(|r| y(r)).sum::<f64>() / n;
     let total: f64 = rows.iter().map(|r| (y(r) - mean).powi(2)).sum();
@@ -251,7 +252,11 @@ impl Figure for Scatter<'_> {
         } else {
             (-0.5, labels.len() as f64 - 0.5)
         };
-        let (y0, y1) = bounds(self.rows.iter().filter_map(|r| r.metric(self.response)));
+        let (y0, y1) = bounds(
+            self.rows
+                .iter()
+                .filter_map(|r| r.metrics.get(self.response)),
+        );
         let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("{} against {}", self.response, self.key),
@@ -295,7 +300,7 @@ impl Figure for Scatter<'_> {
                     } else {
                         0.12 * (k as f64 - 0.5 * (self.controllers.len() as f64 - 1.0))
                     };
-                    r.metric(self.response).map(|y| (x_of(r) + dx, y))
+                    r.metrics.get(self.response).map(|y| (x_of(r) + dx, y))
                 })
                 .collect();
             chart
@@ -328,7 +333,11 @@ impl Figure for ByController<'_> {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (y0, y1) = bounds(self.rows.iter().filter_map(|r| r.metric(self.response)));
+        let (y0, y1) = bounds(
+            self.rows
+                .iter()
+                .filter_map(|r| r.metrics.get(self.response)),
+        );
         let n = self.controllers.len();
         let mut chart = ChartBuilder::on(root)
             .caption(
@@ -369,7 +378,7 @@ impl Figure for ByController<'_> {
                 .rows
                 .iter()
                 .filter(|r| r.controller.as_deref() == Some(c.as_str()))
-                .filter_map(|r| r.metric(self.response))
+                .filter_map(|r| r.metrics.get(self.response))
                 .collect();
             v.sort_by(f64::total_cmp);
             if v.is_empty() {
@@ -486,11 +495,11 @@ pub fn write_report(
     out: &Path,
     response: &str,
 ) -> Result<ReportSummary, StudyError> {
-    if !CASE_METRICS.contains(&response) {
+    if CaseMetrics::column(response).is_none() {
         return Err(StudyError::Invalid {
             path: out.to_path_buf(),
             key: "--response".into(),
-            message: format!("must be one of {}", CASE_METRICS.join(", ")),
+            message: format!("must be one of {}", column_names(&CaseMetrics::COLUMNS)),
         });
     }
     std::fs::create_dir_all(out).map_err(OutputError::io(out))?;
@@ -503,7 +512,7 @@ pub fn write_report(
         .unwrap_or(all.len());
     let ok: Vec<&CaseRow> = all
         .iter()
-        .filter(|r| r.stable && r.metric(response).is_some())
+        .filter(|r| r.stable && r.metrics.get(response).is_some())
         .collect();
     let failed: Vec<&CaseRow> = all.iter().filter(|r| !r.stable).collect();
     let mut controllers: Vec<String> = ok.iter().filter_map(|r| r.controller.clone()).collect();
@@ -514,17 +523,19 @@ pub fn write_report(
     let best = ok
         .iter()
         .min_by(|a, b| {
-            a.metric(response)
+            a.metrics
+                .get(response)
                 .unwrap_or(0.0)
-                .total_cmp(&b.metric(response).unwrap_or(0.0))
+                .total_cmp(&b.metrics.get(response).unwrap_or(0.0))
         })
         .copied();
     let worst = ok
         .iter()
         .max_by(|a, b| {
-            a.metric(response)
+            a.metrics
+                .get(response)
                 .unwrap_or(0.0)
-                .total_cmp(&b.metric(response).unwrap_or(0.0))
+                .total_cmp(&b.metrics.get(response).unwrap_or(0.0))
         })
         .copied();
     let mut files = Vec::new();
@@ -608,7 +619,7 @@ pub fn write_report(
         let mut v: Vec<f64> = ok
             .iter()
             .filter(|r| r.controller.as_deref() == Some(c.as_str()))
-            .filter_map(|r| r.metric(response))
+            .filter_map(|r| r.metrics.get(response))
             .collect();
         v.sort_by(f64::total_cmp);
         let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
@@ -653,9 +664,9 @@ pub fn write_report(
                 "- **{label}**: case {} — {} → {response} {:.3} mm, supports line {:.3} mm, pull max error {:.2} mm",
                 r.id,
                 describe(r),
-                r.metric(response).unwrap_or(f64::NAN),
-                r.metric("supports_lsq_max_mm").unwrap_or(f64::NAN),
-                r.metric("pull_max_error_mm").unwrap_or(f64::NAN),
+                r.metrics.get(response).unwrap_or(f64::NAN),
+                r.metrics.get("supports_lsq_max_mm").unwrap_or(f64::NAN),
+                r.metrics.get("pull_max_error_mm").unwrap_or(f64::NAN),
             );
         }
     }
@@ -692,8 +703,8 @@ pub fn write_report(
         total_cases,
         failed: failed.len(),
         ranking,
-        best: best.map(|r| (r.id, r.metric(response).unwrap_or(f64::NAN))),
-        worst: worst.map(|r| (r.id, r.metric(response).unwrap_or(f64::NAN))),
+        best: best.map(|r| (r.id, r.metrics.get(response).unwrap_or(f64::NAN))),
+        worst: worst.map(|r| (r.id, r.metrics.get(response).unwrap_or(f64::NAN))),
         files,
     })
 }
