@@ -7,6 +7,7 @@
 
 use super::case_metrics::{column_names, CaseMetrics, Column};
 use super::{Case, CaseResult, Study, StudyError};
+use crate::face::FaceMetrics;
 use rusqlite::{params, Connection, OptionalExtension};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -265,53 +266,7 @@ impl ResultsDb {
             .map_err(e)?;
         }
         if let Some(m) = m {
-            let sql = format!(
-                "INSERT INTO cycles (case_id, cycle, end_s, {}) VALUES (?1, ?2, ?3, {})",
-                column_names(CaseMetrics::CYCLE_COLUMNS),
-                (4..4 + CaseMetrics::CYCLE_COLUMNS.len())
-                    .map(|k| format!("?{k}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-            for c in &m.cycles {
-                let mut a: Vec<rusqlite::types::Value> =
-                    vec![id.into(), (c.cycle as i64).into(), c.end_s.into()];
-                a.extend(
-                    CaseMetrics::of_cycle(c)
-                        .values(CaseMetrics::CYCLE_COLUMNS)
-                        .map(rusqlite::types::Value::from),
-                );
-                tx.execute(&sql, rusqlite::params_from_iter(a)).map_err(e)?;
-                for p in &c.pulls {
-                    tx.execute(
-                        "INSERT INTO pulls VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
-                        params![
-                            id,
-                            c.cycle as i64,
-                            p.support as i64,
-                            p.max_abs_error_mm,
-                            p.mean_abs_error_mm,
-                            p.rms_error_mm,
-                            p.base_travel_mm
-                        ],
-                    )
-                    .map_err(e)?;
-                }
-            }
-            if let Some(last) = m.cycles.last() {
-                for (k, (b, p)) in last
-                    .support_offsets_mm
-                    .iter()
-                    .zip(&last.pan_offsets_mm)
-                    .enumerate()
-                {
-                    tx.execute(
-                        "INSERT INTO offsets VALUES (?1, ?2, ?3, ?4)",
-                        params![id, k as i64, b, p],
-                    )
-                    .map_err(e)?;
-                }
-            }
+            insert_measurements(&tx, id, m).map_err(e)?;
         }
         tx.commit().map_err(e)
     }
@@ -460,6 +415,60 @@ impl ResultsDb {
         self.conn.execute("DETACH DATABASE src", []).map_err(e)?;
         Ok(copied as usize)
     }
+}
+
+/// The per-cycle figures, the pulls and the final offsets of a case's face run.
+fn insert_measurements(
+    tx: &rusqlite::Transaction,
+    id: i64,
+    m: &FaceMetrics,
+) -> rusqlite::Result<()> {
+    let sql = format!(
+        "INSERT INTO cycles (case_id, cycle, end_s, {}) VALUES (?1, ?2, ?3, {})",
+        column_names(CaseMetrics::CYCLE_COLUMNS),
+        (4..4 + CaseMetrics::CYCLE_COLUMNS.len())
+            .map(|k| format!("?{k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    for c in &m.cycles {
+        let mut a: Vec<rusqlite::types::Value> =
+            vec![id.into(), (c.cycle as i64).into(), c.end_s.into()];
+        a.extend(
+            CaseMetrics::of_cycle(c)
+                .values(CaseMetrics::CYCLE_COLUMNS)
+                .map(rusqlite::types::Value::from),
+        );
+        tx.execute(&sql, rusqlite::params_from_iter(a))?;
+        for p in &c.pulls {
+            tx.execute(
+                "INSERT INTO pulls VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                params![
+                    id,
+                    c.cycle as i64,
+                    p.support as i64,
+                    p.max_abs_error_mm,
+                    p.mean_abs_error_mm,
+                    p.rms_error_mm,
+                    p.base_travel_mm
+                ],
+            )?;
+        }
+    }
+    if let Some(last) = m.cycles.last() {
+        for (k, (b, p)) in last
+            .support_offsets_mm
+            .iter()
+            .zip(&last.pan_offsets_mm)
+            .enumerate()
+        {
+            tx.execute(
+                "INSERT INTO offsets VALUES (?1, ?2, ?3, ?4)",
+                params![id, k as i64, b, p],
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// A parameter of a stored case.

@@ -386,6 +386,41 @@ impl RigSafety {
 const FROZEN_BAND_COUNTS: f64 = 3.0;
 const FROZEN_BAND_FLOAT_M: f64 = 10e-6;
 
+/// The watchdog section's checks: its cycle counts, the rig's safety limits and the device's
+/// output timeout (at least one period). Returns the limits and that timeout [s].
+fn watchdog_checks(
+    c: &Checker<'_>,
+    w: &super::map_file::WatchdogFile,
+    period_s: f64,
+) -> Result<(RigSafety, f64), MapError> {
+    c.count("watchdog.stale_cycles", w.stale_cycles, MAX_WATCHDOG_CYCLES)?;
+    c.count(
+        "watchdog.frozen_cycles",
+        w.frozen_cycles,
+        MAX_WATCHDOG_CYCLES,
+    )?;
+    c.finite("watchdog.frozen_min_command_v", w.frozen_min_command_v)?;
+    let safety = RigSafety::check(c, w)?;
+    let device_timeout_s = c.range(
+        "watchdog.device_timeout_s",
+        w.device_timeout_s,
+        MIN_TIMEOUT_S,
+        MAX_TIMEOUT_S,
+    )?;
+    if device_timeout_s < period_s {
+        return Err(c.fail(
+            "watchdog.device_timeout_s",
+            format!(
+                "must be at least period_s ({}) (got {}): the device would zero its \
+                 outputs between two writes",
+                show(period_s),
+                show(device_timeout_s)
+            ),
+        ));
+    }
+    Ok((safety, device_timeout_s))
+}
+
 struct Checker<'a> {
     path: &'a Path,
     /// (table, address) → the key that claimed it.
@@ -609,31 +644,7 @@ impl ChannelMap {
             None => None,
         };
         let w = &raw.watchdog;
-        c.count("watchdog.stale_cycles", w.stale_cycles, MAX_WATCHDOG_CYCLES)?;
-        c.count(
-            "watchdog.frozen_cycles",
-            w.frozen_cycles,
-            MAX_WATCHDOG_CYCLES,
-        )?;
-        c.finite("watchdog.frozen_min_command_v", w.frozen_min_command_v)?;
-        let safety = RigSafety::check(&c, w)?;
-        let device_timeout_s = c.range(
-            "watchdog.device_timeout_s",
-            w.device_timeout_s,
-            MIN_TIMEOUT_S,
-            MAX_TIMEOUT_S,
-        )?;
-        if device_timeout_s < period_s {
-            return Err(c.fail(
-                "watchdog.device_timeout_s",
-                format!(
-                    "must be at least period_s ({}) (got {}): the device would zero its \
-                     outputs between two writes",
-                    show(period_s),
-                    show(device_timeout_s)
-                ),
-            ));
-        }
+        let (safety, device_timeout_s) = watchdog_checks(&c, w, period_s)?;
         let mut map = Self {
             name: raw.name.clone().unwrap_or_else(|| {
                 path.file_stem()
