@@ -1,12 +1,15 @@
 //! facetwin: a digital twin of a longwall face's hydraulic support group.
 //!
 //! Subsystems: [`hydraulics`] (valve-controlled cylinder plant), [`load`] (friction and
-//! disturbance forces), [`reference`] (trajectories), [`control`] (PI and the robust
-//! output-feedback controller), [`scenario`] (TOML scenarios), [`backend`] (what the loop
-//! drives: the standalone plant or a rig over Modbus TCP), [`sim`] (the run loop),
-//! [`metrics`], [`bench`] (the engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results), [`study`] (what-if studies of face straightness) and [`twin`]
-//! (URDF supports and conveyor pans in rapier3d); [`render`] draws a face in a window or
-//! offscreen.
+//! disturbance forces), [`reference`] (trajectories), [`control`] (PI, the robust
+//! output-feedback controller, and the control group every loop steps them in),
+//! [`scenario`] (TOML scenarios), [`backend`] (what the loop drives: the standalone plant, the
+//! twin's rams or a rig over Modbus TCP), [`sim`] (the run loop), [`metrics`], [`bench`] (the
+//! engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results),
+//! [`study`] (what-if studies of face straightness), [`twin`] (URDF supports and conveyor pans
+//! in rapier3d) and [`face`] (the face run on the twin); [`render`] draws a face in a window
+//! or offscreen; [`app`] holds the commands behind the binary and [`assets`] finds the shipped
+//! folders.
 
 // Index loops mirror the equations (z_i, v_i, node j) more plainly than iterator chains.
 #![allow(clippy::needless_range_loop)]
