@@ -1,0 +1,323 @@
+//! The face scenario file as written: one serde struct per TOML table, every table rejecting
+//! unknown keys, with the defaults of every key (SI units as the key names say: `_m`, `_s`,
+//! `_pa`, `_n`, `_v`, `_hz`). [`super::validate`] checks it into a [`super::FaceScenario`].
+
+use crate::scenario::file::{ControllerSection, PlantSection, SensorSection};
+use serde::Deserialize;
+use std::path::PathBuf;
+
+/// The file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FaceFile {
+    pub(super) name: Option<String>,
+    #[serde(default)]
+    pub(super) description: String,
+    #[serde(default = "one_u64")]
+    pub(super) seed: u64,
+    pub(super) supports: usize,
+    #[serde(default = "default_physics_dt")]
+    pub(super) physics_dt_s: f64,
+    #[serde(default = "default_substep")]
+    pub(super) hydraulic_substep_s: f64,
+    #[serde(default = "default_settle")]
+    pub(super) settle_s: f64,
+    #[serde(default = "default_max_duration")]
+    pub(super) max_duration_s: f64,
+    #[serde(default = "default_log_every")]
+    pub(super) log_every_steps: usize,
+    #[serde(default)]
+    pub(super) urdf: UrdfSection,
+    #[serde(default)]
+    pub(super) floor: FloorSection,
+    #[serde(default)]
+    pub(super) roof: RoofSection,
+    #[serde(default)]
+    pub(super) legs: LegsSection,
+    #[serde(default)]
+    pub(super) ram: PlantSection,
+    #[serde(default)]
+    pub(super) sensor: SensorSection,
+    pub(super) controller: ControllerSection,
+    #[serde(default)]
+    pub(super) advance: AdvanceSection,
+    #[serde(default)]
+    pub(super) disturbance: DisturbanceSection,
+    #[serde(default)]
+    pub(super) alignment: AlignmentSection,
+}
+
+/// `[alignment]`: face alignment closed on a survey of the absolute base and pan positions
+/// (see [`super::AlignmentConfig`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct AlignmentSection {
+    pub(super) enabled: bool,
+    pub(super) tolerance_m: f64,
+    pub(super) max_corrections: usize,
+    pub(super) correction_gain: f64,
+    pub(super) approach_short_m: f64,
+    pub(super) correction_min_duration_s: f64,
+    pub(super) survey_noise_m: f64,
+}
+
+/// The defaults of every `[alignment]` key, the table absent or not.
+impl Default for AlignmentSection {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            tolerance_m: 0.2e-3,
+            max_corrections: 6,
+            correction_gain: 0.8,
+            approach_short_m: 0.01,
+            correction_min_duration_s: 1.0,
+            survey_noise_m: 0.0,
+        }
+    }
+}
+
+/// `[disturbance]`: a force on each ram's piston, F_d,i = A_i·sin(2π·f·t + φ_i) (the face
+/// analogue of the paper's F_d1, F_d2), with A_i = A·(1 + s·U(−1, 1)) and φ_i ~ U(0, 2π)
+/// drawn per support from the scenario seed.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct DisturbanceSection {
+    pub(super) ram_amplitude_n: f64,
+    pub(super) ram_amplitude_spread: f64,
+    pub(super) frequency_hz: f64,
+}
+
+/// The defaults of every `[disturbance]` key, the table absent or not (the derived default
+/// had left the frequency at 0 without the table and 0.5 Hz with it).
+impl Default for DisturbanceSection {
+    fn default() -> Self {
+        Self {
+            ram_amplitude_n: 0.0,
+            ram_amplitude_spread: 0.0,
+            frequency_hz: 0.5,
+        }
+    }
+}
+
+fn one_u64() -> u64 {
+    1
+}
+fn default_physics_dt() -> f64 {
+    0.002
+}
+fn default_substep() -> f64 {
+    1e-4
+}
+fn default_settle() -> f64 {
+    1.0
+}
+fn default_max_duration() -> f64 {
+    600.0
+}
+fn default_log_every() -> usize {
+    10
+}
+
+/// `[urdf]`: the support and pan URDF files (see [`super::FaceScenario::support_urdf`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct UrdfSection {
+    #[serde(default = "default_support_urdf")]
+    pub(super) support: PathBuf,
+    #[serde(default = "default_pan_urdf")]
+    pub(super) pan: PathBuf,
+}
+
+fn default_support_urdf() -> PathBuf {
+    PathBuf::from("urdf/shield_support.urdf")
+}
+fn default_pan_urdf() -> PathBuf {
+    PathBuf::from("urdf/line_pan.urdf")
+}
+
+impl Default for UrdfSection {
+    fn default() -> Self {
+        Self {
+            support: default_support_urdf(),
+            pan: default_pan_urdf(),
+        }
+    }
+}
+
+/// `[floor]`: the friction draw under the bases and the friction under the pans.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FloorSection {
+    #[serde(default = "default_mu")]
+    pub(super) friction_mean: f64,
+    #[serde(default)]
+    pub(super) friction_spread: f64,
+    #[serde(default = "default_distribution")]
+    pub(super) distribution: String,
+    #[serde(default = "default_mu")]
+    pub(super) pan_friction: f64,
+}
+
+fn default_mu() -> f64 {
+    0.3
+}
+fn default_distribution() -> String {
+    "uniform".into()
+}
+
+impl Default for FloorSection {
+    fn default() -> Self {
+        Self {
+            friction_mean: default_mu(),
+            friction_spread: 0.0,
+            distribution: default_distribution(),
+            pan_friction: default_mu(),
+        }
+    }
+}
+
+/// `[roof]`: roof height above the floor [m] and canopy–roof friction.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RoofSection {
+    #[serde(default = "default_roof_height")]
+    pub(super) height_m: f64,
+    #[serde(default = "default_roof_friction")]
+    pub(super) friction: f64,
+}
+
+fn default_roof_height() -> f64 {
+    1.501
+}
+fn default_roof_friction() -> f64 {
+    0.4
+}
+
+impl Default for RoofSection {
+    fn default() -> Self {
+        Self {
+            height_m: default_roof_height(),
+            friction: default_roof_friction(),
+        }
+    }
+}
+
+/// `[legs]`: setting pressure [Pa], valve commands [V], lowering distance [m], valve gain.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct LegsSection {
+    #[serde(default = "default_set_pressure")]
+    pub(super) set_pressure_pa: f64,
+    #[serde(default = "default_set_command")]
+    pub(super) set_command_v: f64,
+    #[serde(default = "default_lower_command")]
+    pub(super) lower_command_v: f64,
+    #[serde(default = "default_lower_distance")]
+    pub(super) lower_distance_m: f64,
+    #[serde(default = "default_leg_gain")]
+    pub(super) valve_gain_m3_per_s_v_sqrt_pa: f64,
+}
+
+fn default_set_pressure() -> f64 {
+    20e6
+}
+fn default_set_command() -> f64 {
+    10.0
+}
+fn default_lower_command() -> f64 {
+    -5.0
+}
+fn default_lower_distance() -> f64 {
+    0.05
+}
+fn default_leg_gain() -> f64 {
+    1e-7
+}
+
+impl Default for LegsSection {
+    fn default() -> Self {
+        Self {
+            set_pressure_pa: default_set_pressure(),
+            set_command_v: default_set_command(),
+            lower_command_v: default_lower_command(),
+            lower_distance_m: default_lower_distance(),
+            valve_gain_m3_per_s_v_sqrt_pa: default_leg_gain(),
+        }
+    }
+}
+
+/// `[advance]`: the advance sequence (see [`super::AdvanceConfig`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct AdvanceSection {
+    #[serde(default = "default_step")]
+    pub(super) step_m: f64,
+    #[serde(default)]
+    pub(super) ram_reserve_m: Option<f64>,
+    #[serde(default = "default_pull_duration")]
+    pub(super) pull_duration_s: f64,
+    #[serde(default = "default_push_duration")]
+    pub(super) push_duration_s: f64,
+    #[serde(default = "default_profile")]
+    pub(super) profile: String,
+    #[serde(default = "default_group")]
+    pub(super) group_size: usize,
+    #[serde(default = "default_shearer_speed")]
+    pub(super) shearer_speed_m_s: f64,
+    #[serde(default = "default_trail")]
+    pub(super) trail_supports: usize,
+    #[serde(default = "default_snake")]
+    pub(super) snake_supports: usize,
+    #[serde(default = "one_usize")]
+    pub(super) cycles: usize,
+    #[serde(default)]
+    pub(super) first_support: usize,
+    pub(super) last_support: Option<usize>,
+}
+
+fn default_step() -> f64 {
+    0.6
+}
+fn default_pull_duration() -> f64 {
+    4.0
+}
+fn default_push_duration() -> f64 {
+    4.0
+}
+fn default_profile() -> String {
+    "quintic".into()
+}
+fn default_group() -> usize {
+    2
+}
+fn default_shearer_speed() -> f64 {
+    0.5
+}
+fn default_trail() -> usize {
+    2
+}
+fn default_snake() -> usize {
+    16
+}
+fn one_usize() -> usize {
+    1
+}
+
+impl Default for AdvanceSection {
+    fn default() -> Self {
+        Self {
+            step_m: default_step(),
+            ram_reserve_m: None,
+            pull_duration_s: default_pull_duration(),
+            push_duration_s: default_push_duration(),
+            profile: default_profile(),
+            group_size: default_group(),
+            shearer_speed_m_s: default_shearer_speed(),
+            trail_supports: default_trail(),
+            snake_supports: default_snake(),
+            cycles: 1,
+            first_support: 0,
+            last_support: None,
+        }
+    }
+}

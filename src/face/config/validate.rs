@@ -1,0 +1,349 @@
+//! The checks that turn a [`FaceFile`] into a [`FaceScenario`], one step per TOML table:
+//! the timing [s], the floor friction, the legs [Pa, V, m], the advance sequence [m, s, m/s],
+//! the rams as a standalone scenario, the ram disturbance [N, Hz] and the face alignment [m, s].
+//! The steps run in that order, so a file with several faults reports the same first one.
+
+use super::file::{
+    AdvanceSection, AlignmentSection, DisturbanceSection, FaceFile, FloorSection, LegsSection,
+};
+use super::{
+    leg_params, AdvanceConfig, AlignmentConfig, FaceScenario, FrictionDistribution, LegConfig,
+    RamDisturbance, MAX_CORRECTIONS, MAX_CYCLES, MAX_GROUP_SIZE, MAX_LOG_EVERY_STEPS,
+    MAX_PHYSICS_DT_S, MAX_PHYSICS_STEPS, MAX_SUPPORTS, MIN_MOVE_DURATION_S, MIN_PHYSICS_DT_S,
+};
+use crate::face::world::{PAN_YAW_LIMIT_RAD, PITCH_M};
+use crate::scenario::file::{ReferenceSection, ScenarioFile};
+use crate::scenario::{
+    name_or_stem, parse_toml, plant_params, Checker, Scenario, ScenarioError, MAX_DURATION_S,
+};
+use std::path::{Path, PathBuf};
+
+/// The ram's reserve with face alignment on (without it a pull ends on the end stop).
+const ALIGNED_RAM_RESERVE_M: f64 = 0.06;
+
+/// The top-level timing keys, checked [s] (the logging period in physics steps).
+struct Timing {
+    physics_dt_s: f64,
+    hydraulic_substep_s: f64,
+    settle_s: f64,
+    max_duration_s: f64,
+    log_every_steps: usize,
+}
+
+/// `[floor]`'s friction draw under the bases, checked.
+struct FloorFriction {
+    distribution: FrictionDistribution,
+    mean: f64,
+    spread: f64,
+}
+
+impl FaceScenario {
+    /// Parse and validate TOML text.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let raw: FaceFile = parse_toml(text, path)?;
+        let c = Checker { path };
+        let timing = timing(&c, &raw)?;
+        let floor = floor_friction(&c, &raw.floor)?;
+        let legs = legs(&c, &raw.legs)?;
+        let advance = advance(&c, &raw.advance, raw.supports, raw.alignment.enabled)?;
+        let rams = rams(&c, &raw, &timing, &advance)?;
+        let disturbance = disturbance(&c, &raw.disturbance)?;
+        let alignment = alignment(&c, &raw.alignment)?;
+        Ok(Self {
+            name: name_or_stem(raw.name.as_deref(), path, "face"),
+            description: raw.description,
+            seed: raw.seed,
+            supports: raw.supports,
+            physics_dt_s: timing.physics_dt_s,
+            hydraulic_substep_s: timing.hydraulic_substep_s,
+            settle_s: timing.settle_s,
+            max_duration_s: timing.max_duration_s,
+            log_every_steps: timing.log_every_steps.max(1),
+            support_urdf: resolve(&raw.urdf.support),
+            pan_urdf: resolve(&raw.urdf.pan),
+            friction_mean: floor.mean,
+            friction_spread: floor.spread,
+            friction_distribution: floor.distribution,
+            pan_friction: c.within("floor.pan_friction", raw.floor.pan_friction, 0.0, 1.5)?,
+            roof_height_m: c.within("roof.height_m", raw.roof.height_m, 0.8, 1.8)?,
+            roof_friction: c.within("roof.friction", raw.roof.friction, 0.0, 1.5)?,
+            legs,
+            advance,
+            disturbance,
+            alignment,
+            rams,
+            source: path.to_path_buf(),
+        })
+    }
+}
+
+/// The support count and the top-level timing: steps, settling, duration and logging.
+fn timing(c: &Checker<'_>, raw: &FaceFile) -> Result<Timing, ScenarioError> {
+    c.count("supports", raw.supports, 1, MAX_SUPPORTS)?;
+    let physics_dt_s = c.range(
+        "physics_dt_s",
+        raw.physics_dt_s,
+        MIN_PHYSICS_DT_S,
+        MAX_PHYSICS_DT_S,
+    )?;
+    let hydraulic_substep_s = c.substep(
+        "hydraulic_substep_s",
+        raw.hydraulic_substep_s,
+        "physics_dt_s",
+        physics_dt_s,
+    )?;
+    let settle_s = c.range("settle_s", raw.settle_s, 0.0, MAX_DURATION_S)?;
+    let max_duration_s = c.within("max_duration_s", raw.max_duration_s, 0.0, MAX_DURATION_S)?;
+    if max_duration_s / physics_dt_s > MAX_PHYSICS_STEPS {
+        return Err(c.fail(
+            "max_duration_s",
+            format!(
+                "takes {:.3e} physics steps of physics_dt_s {physics_dt_s}; at most \
+                 {MAX_PHYSICS_STEPS:e}",
+                max_duration_s / physics_dt_s
+            ),
+        ));
+    }
+    let log_every_steps = c.count(
+        "log_every_steps",
+        raw.log_every_steps,
+        0,
+        MAX_LOG_EVERY_STEPS,
+    )?;
+    Ok(Timing {
+        physics_dt_s,
+        hydraulic_substep_s,
+        settle_s,
+        max_duration_s,
+        log_every_steps,
+    })
+}
+
+/// `[floor]`: the distribution, mean and spread of the friction under the bases.
+fn floor_friction(c: &Checker<'_>, f: &FloorSection) -> Result<FloorFriction, ScenarioError> {
+    let distribution = match f.distribution.as_str() {
+        "uniform" => FrictionDistribution::Uniform,
+        "normal" => FrictionDistribution::Normal,
+        other => {
+            return Err(c.fail(
+                "floor.distribution",
+                format!("must be \"uniform\" or \"normal\" (got \"{other}\")"),
+            ))
+        }
+    };
+    let mean = c.within("floor.friction_mean", f.friction_mean, 0.0, 1.5)?;
+    let spread = c.non_negative("floor.friction_spread", f.friction_spread)?;
+    if distribution == FrictionDistribution::Uniform && spread >= mean {
+        return Err(c.fail(
+            "floor.friction_spread",
+            "must be below floor.friction_mean for a uniform draw",
+        ));
+    }
+    Ok(FloorFriction {
+        distribution,
+        mean,
+        spread,
+    })
+}
+
+/// `[legs]`: the leg cylinders' valve gain, setting pressure and commands, lowering distance.
+fn legs(c: &Checker<'_>, l: &LegsSection) -> Result<LegConfig, ScenarioError> {
+    Ok(LegConfig {
+        params: leg_params(c.positive(
+            "legs.valve_gain_m3_per_s_v_sqrt_pa",
+            l.valve_gain_m3_per_s_v_sqrt_pa,
+        )?),
+        set_pressure_pa: c.within("legs.set_pressure_pa", l.set_pressure_pa, 0.0, 31.5e6)?,
+        set_command_v: c.within("legs.set_command_v", l.set_command_v, 0.0, 10.0)?,
+        lower_command_v: -c.within("legs.lower_command_v", -l.lower_command_v, 0.0, 10.0)?,
+        lower_distance_m: c.within("legs.lower_distance_m", l.lower_distance_m, 0.0, 0.5)?,
+    })
+}
+
+/// `[advance]`: the supports that advance, the group, cycle and spacing counts, the step and
+/// its move profile, the snake, the ram's reserve, the move durations and the shearer speed.
+fn advance(
+    c: &Checker<'_>,
+    a: &AdvanceSection,
+    supports: usize,
+    alignment_enabled: bool,
+) -> Result<AdvanceConfig, ScenarioError> {
+    let last_support = a.last_support.unwrap_or(supports - 1);
+    if last_support >= supports || a.first_support > last_support {
+        return Err(c.fail(
+            "advance.last_support",
+            format!("must satisfy first_support ≤ last_support < supports ({supports})"),
+        ));
+    }
+    c.count("advance.group_size", a.group_size, 1, MAX_GROUP_SIZE)?;
+    c.count("advance.cycles", a.cycles, 1, MAX_CYCLES)?;
+    c.count("advance.trail_supports", a.trail_supports, 0, MAX_SUPPORTS)?;
+    c.count("advance.snake_supports", a.snake_supports, 0, MAX_SUPPORTS)?;
+    let step_m = c.within("advance.step_m", a.step_m, 0.0, 0.69)?;
+    let s_curve = match a.profile.as_str() {
+        "quintic" => false,
+        "s-curve" => true,
+        other => {
+            return Err(c.fail(
+                "advance.profile",
+                format!("must be \"quintic\" or \"s-curve\" (got \"{other}\")"),
+            ))
+        }
+    };
+    check_snake(c, step_m, a.snake_supports)?;
+    Ok(AdvanceConfig {
+        step_m,
+        ram_reserve_m: match a.ram_reserve_m {
+            Some(r) => c.non_negative("advance.ram_reserve_m", r)?,
+            None if alignment_enabled => ALIGNED_RAM_RESERVE_M,
+            None => 0.0,
+        },
+        pull_duration_s: c.range(
+            "advance.pull_duration_s",
+            a.pull_duration_s,
+            MIN_MOVE_DURATION_S,
+            MAX_DURATION_S,
+        )?,
+        push_duration_s: c.range(
+            "advance.push_duration_s",
+            a.push_duration_s,
+            MIN_MOVE_DURATION_S,
+            MAX_DURATION_S,
+        )?,
+        s_curve,
+        group_size: a.group_size,
+        shearer_speed_m_s: c.positive("advance.shearer_speed_m_s", a.shearer_speed_m_s)?,
+        trail_supports: a.trail_supports,
+        snake_supports: a.snake_supports.max(1),
+        cycles: a.cycles,
+        first_support: a.first_support,
+        last_support,
+    })
+}
+
+/// The snake's steepest slope 1.875·step/L must fit the chain's yaw freedom.
+fn check_snake(c: &Checker<'_>, step_m: f64, snake_supports: usize) -> Result<(), ScenarioError> {
+    let slope = 1.875 * step_m / (snake_supports.max(1) as f64 * PITCH_M);
+    if slope > f64::from(PAN_YAW_LIMIT_RAD).tan() {
+        return Err(c.fail(
+            "advance.snake_supports",
+            format!(
+                "is too short: the snake's slope {:.1}° exceeds the conveyor's ±3° (use ≥ {})",
+                slope.atan().to_degrees(),
+                (1.875 * step_m / (f64::from(PAN_YAW_LIMIT_RAD).tan() * PITCH_M)).ceil()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// `[ram]`, `[sensor]` and `[controller]`: the rams as a standalone scenario, one cylinder per
+/// support, with the same validation and controller construction; the ram's stroke must hold
+/// the step and the reserve.
+fn rams(
+    c: &Checker<'_>,
+    raw: &FaceFile,
+    timing: &Timing,
+    advance: &AdvanceConfig,
+) -> Result<Scenario, ScenarioError> {
+    let ram_plant = plant_params(c, &raw.ram, "ram")?;
+    if ram_plant.stroke_max_m < advance.step_m {
+        return Err(c.fail("ram.stroke_max_m", "must be at least advance.step_m"));
+    }
+    if ram_plant.stroke_max_m < advance.step_m + advance.ram_reserve_m {
+        return Err(c.fail(
+            "advance.ram_reserve_m",
+            format!(
+                "step + reserve must fit the ram's {} m stroke (got {} + {})",
+                ram_plant.stroke_max_m, advance.step_m, advance.ram_reserve_m
+            ),
+        ));
+    }
+    let mut ram_section = raw.ram.clone();
+    if ram_section.preset.is_none() {
+        ram_section.preset = Some("simulation".into());
+    }
+    let rams_file = ScenarioFile {
+        name: Some("rams".into()),
+        description: String::new(),
+        seed: raw.seed,
+        duration_s: timing.max_duration_s,
+        control_period_s: timing.physics_dt_s,
+        plant_substep_s: timing.hydraulic_substep_s,
+        computation_delay_samples: 0,
+        cylinders: raw.supports,
+        plant: ram_section,
+        sensor: raw.sensor.clone(),
+        reference: ReferenceSection {
+            profile: "quintic".into(),
+            initial_m: advance.step_m + advance.ram_reserve_m,
+            stroke_m: -advance.step_m,
+            start_s: 0.0,
+            duration_s: advance.pull_duration_s,
+            accel_fraction: 0.3,
+            jerk_fraction: 0.25,
+        },
+        load: Vec::new(),
+        controller: raw.controller.clone(),
+    };
+    Scenario::validate(rams_file, c.path)
+}
+
+/// `[disturbance]`: the rams' disturbance amplitude [N], its spread (0 to 1), its frequency [Hz].
+fn disturbance(c: &Checker<'_>, d: &DisturbanceSection) -> Result<RamDisturbance, ScenarioError> {
+    Ok(RamDisturbance {
+        amplitude_n: c.non_negative("disturbance.ram_amplitude_n", d.ram_amplitude_n)?,
+        amplitude_spread: {
+            let s = c.non_negative("disturbance.ram_amplitude_spread", d.ram_amplitude_spread)?;
+            if s > 1.0 {
+                return Err(c.fail(
+                    "disturbance.ram_amplitude_spread",
+                    format!("must be 0 to 1 (got {s})"),
+                ));
+            }
+            s
+        },
+        frequency_hz: c.non_negative("disturbance.frequency_hz", d.frequency_hz)?,
+    })
+}
+
+/// `[alignment]`: the tolerance [m], the corrections, the approach [m], the shortest
+/// correction [s] and the survey noise [m].
+fn alignment(c: &Checker<'_>, a: &AlignmentSection) -> Result<AlignmentConfig, ScenarioError> {
+    Ok(AlignmentConfig {
+        enabled: a.enabled,
+        tolerance_m: c.within("alignment.tolerance_m", a.tolerance_m, 1e-6, 0.05)?,
+        max_corrections: c.count(
+            "alignment.max_corrections",
+            a.max_corrections,
+            0,
+            MAX_CORRECTIONS,
+        )?,
+        correction_gain: c.within("alignment.correction_gain", a.correction_gain, 0.0, 1.0)?,
+        approach_short_m: c.within("alignment.approach_short_m", a.approach_short_m, 0.0, 0.1)?,
+        correction_min_duration_s: c.within(
+            "alignment.correction_min_duration_s",
+            a.correction_min_duration_s,
+            0.05,
+            60.0,
+        )?,
+        survey_noise_m: {
+            let v = c.non_negative("alignment.survey_noise_m", a.survey_noise_m)?;
+            if v > 0.05 {
+                return Err(c.fail(
+                    "alignment.survey_noise_m",
+                    format!("must be 0 to 0.05 m (got {v})"),
+                ));
+            }
+            v
+        },
+    })
+}
+
+/// A relative path as given if it exists from here, else from the crate root.
+fn resolve(p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    crate::assets::locate(p).unwrap_or_else(|| p.to_path_buf())
+}
