@@ -199,53 +199,9 @@ impl Study {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        let base_path = resolve_base(path, &raw.base);
-        let base_text = std::fs::read_to_string(&base_path).map_err(|source| StudyError::Io {
-            path: base_path.clone(),
-            source,
-        })?;
-        let base_value: toml::Table =
-            toml::from_str(&base_text).map_err(|e| StudyError::Parse {
-                path: base_path.clone(),
-                message: e.to_string().trim_end().to_string(),
-            })?;
-        let method = match raw.design.method.as_str() {
-            "grid" => Method::Grid,
-            "random" => Method::Random,
-            "latin-hypercube" | "lhs" => Method::LatinHypercube,
-            other => {
-                return Err(invalid(
-                    path,
-                    "design.method",
-                    format!(
-                        "must be \"grid\", \"random\" or \"latin-hypercube\" (got \"{other}\")"
-                    ),
-                ))
-            }
-        };
-        let samples = match (method, raw.design.samples) {
-            (Method::Grid, Some(_)) => return Err(invalid(
-                path,
-                "design.samples",
-                "applies to random and latin-hypercube designs only (a grid has every combination)",
-            )),
-            (Method::Grid, None) => 0,
-            (_, Some(n)) if (1..=MAX_SAMPLES).contains(&n) => n,
-            (_, Some(n)) => {
-                return Err(invalid(
-                    path,
-                    "design.samples",
-                    format!("must be 1 to {MAX_SAMPLES} (got {n})"),
-                ))
-            }
-            (_, None) => {
-                return Err(invalid(
-                    path,
-                    "design.samples",
-                    "is required for a random or latin-hypercube design",
-                ))
-            }
-        };
+        let (base_path, base_text, base_value) = read_base(path, &raw.base)?;
+        let method = design_method(path, &raw.design.method)?;
+        let samples = design_samples(path, method, raw.design.samples)?;
         if raw.replicates == 0 || raw.replicates > MAX_REPLICATES {
             return Err(invalid(
                 path,
@@ -253,111 +209,7 @@ impl Study {
                 format!("must be 1 to {MAX_REPLICATES} (got {})", raw.replicates),
             ));
         }
-        let mut axes = Vec::with_capacity(raw.axis.len());
-        for (k, a) in raw.axis.iter().enumerate() {
-            let at = format!("axis[{k}]");
-            let key = a.key.trim();
-            if key.is_empty() {
-                return Err(invalid(path, &format!("{at}.key"), "must not be empty"));
-            }
-            if key == "seed" || key == "name" {
-                return Err(invalid(
-                    path,
-                    &format!("{at}.key"),
-                    format!("`{key}` cannot be varied (seeds come from `seed` and `replicates`)"),
-                ));
-            }
-            if axes.iter().any(|x: &Axis| x.key == key) {
-                return Err(invalid(
-                    path,
-                    &format!("{at}.key"),
-                    format!("`{key}` is varied twice"),
-                ));
-            }
-            let range = match (&a.values, &a.min, &a.max) {
-                (Some(v), None, None) => {
-                    if v.is_empty() {
-                        return Err(invalid(path, &format!("{at}.values"), "must not be empty"));
-                    }
-                    if a.steps.is_some() {
-                        return Err(invalid(
-                            path,
-                            &format!("{at}.steps"),
-                            "applies to a min/max range only",
-                        ));
-                    }
-                    AxisRange::Values(v.clone())
-                }
-                (None, Some(lo), Some(hi)) => {
-                    let (Some(min), Some(max)) = (number(lo), number(hi)) else {
-                        return Err(invalid(
-                            path,
-                            &format!("{at}.min"),
-                            "min and max must be numbers",
-                        ));
-                    };
-                    if !(min.is_finite() && max.is_finite() && min < max) {
-                        return Err(invalid(
-                            path,
-                            &format!("{at}.max"),
-                            format!("must be finite and above min (got min {min}, max {max})"),
-                        ));
-                    }
-                    let integer = lo.is_integer() && hi.is_integer();
-                    if integer && (min.abs() > MAX_INTEGER_AXIS || max.abs() > MAX_INTEGER_AXIS) {
-                        return Err(invalid(
-                            path,
-                            &format!("{at}.max"),
-                            format!(
-                                "an integer range must lie within ±2^53 (got min {min}, max {max})"
-                            ),
-                        ));
-                    }
-                    let steps = match (method, a.steps) {
-                        (Method::Grid, Some(s)) if (2..=MAX_CASES).contains(&s) => s,
-                        (Method::Grid, Some(s)) if s >= 2 => {
-                            return Err(invalid(
-                                path,
-                                &format!("{at}.steps"),
-                                format!("must be 2 to {MAX_CASES} (got {s})"),
-                            ))
-                        }
-                        (Method::Grid, _) => {
-                            return Err(invalid(
-                                path,
-                                &format!("{at}.steps"),
-                                "a grid over a min/max range needs steps ≥ 2",
-                            ))
-                        }
-                        (_, Some(_)) => {
-                            return Err(invalid(
-                                path,
-                                &format!("{at}.steps"),
-                                "applies to a grid design only",
-                            ))
-                        }
-                        (_, None) => 0,
-                    };
-                    AxisRange::Range {
-                        min,
-                        max,
-                        integer,
-                        steps,
-                    }
-                }
-                _ => {
-                    return Err(invalid(
-                        path,
-                        &at,
-                        "needs either `values = [...]` or both `min` and `max`",
-                    ))
-                }
-            };
-            axes.push(Axis {
-                key: key.to_string(),
-                range,
-            });
-        }
+        let axes = axes(path, method, &raw.axis)?;
         let study = Self {
             name: raw.name.unwrap_or_else(|| {
                 path.file_stem()
@@ -374,30 +226,38 @@ impl Study {
             axes,
             source: path.to_path_buf(),
         };
-        // Counted before the cases are made: a grid's product of axis lengths can be huge.
-        match super::design::case_count(&study) {
-            Some(n) if n <= MAX_CASES => {}
-            n => {
-                return Err(invalid(
-                    path,
-                    "axis",
-                    format!(
-                        "define {} cases (design points × replicates); at most {MAX_CASES}",
-                        n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string())
-                    ),
-                ))
-            }
+        study.check_case_count()?;
+        study.check_cases(&base_value)?;
+        Ok(study)
+    }
+
+    /// The number of cases (design points × replicates) is at most [`MAX_CASES`]; counted
+    /// before the cases are made, as a grid's product of axis lengths can be huge.
+    fn check_case_count(&self) -> Result<(), StudyError> {
+        match super::design::case_count(self) {
+            Some(n) if n <= MAX_CASES => Ok(()),
+            n => Err(invalid(
+                &self.source,
+                "axis",
+                format!(
+                    "define {} cases (design points × replicates); at most {MAX_CASES}",
+                    n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string())
+                ),
+            )),
         }
-        // Every case must be a valid face scenario: find out now, not an hour into the run.
-        // The replicates of a design point differ only in their seed, so the first one stands
-        // for all.
-        for case in super::design::cases(&study)
+    }
+
+    /// Every case must be a valid face scenario: find out now, not an hour into the run.
+    /// The replicates of a design point differ only in their seed, so the first one stands
+    /// for all.
+    fn check_cases(&self, base_value: &toml::Table) -> Result<(), StudyError> {
+        for case in super::design::cases(self)
             .iter()
             .filter(|c| c.replicate == 0)
         {
-            study.scenario_checked(&base_value, case)?;
+            self.scenario_checked(base_value, case)?;
         }
-        Ok(study)
+        Ok(())
     }
 
     /// The face scenario of `case`, as the face runner reads it.
@@ -468,4 +328,189 @@ fn resolve_base(study: &Path, base: &Path) -> PathBuf {
         return beside;
     }
     crate::assets::locate(base).unwrap_or(beside)
+}
+
+/// The base scenario named by `base`: where it is, its text and its table.
+fn read_base(path: &Path, base: &Path) -> Result<(PathBuf, String, toml::Table), StudyError> {
+    let base_path = resolve_base(path, base);
+    let base_text = std::fs::read_to_string(&base_path).map_err(|source| StudyError::Io {
+        path: base_path.clone(),
+        source,
+    })?;
+    let base_value: toml::Table = toml::from_str(&base_text).map_err(|e| StudyError::Parse {
+        path: base_path.clone(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    Ok((base_path, base_text, base_value))
+}
+
+/// `design.method`.
+fn design_method(path: &Path, method: &str) -> Result<Method, StudyError> {
+    match method {
+        "grid" => Ok(Method::Grid),
+        "random" => Ok(Method::Random),
+        "latin-hypercube" | "lhs" => Ok(Method::LatinHypercube),
+        other => Err(invalid(
+            path,
+            "design.method",
+            format!("must be \"grid\", \"random\" or \"latin-hypercube\" (got \"{other}\")"),
+        )),
+    }
+}
+
+/// `design.samples`: none for a grid, 1 to [`MAX_SAMPLES`] for the sampled designs.
+fn design_samples(
+    path: &Path,
+    method: Method,
+    samples: Option<usize>,
+) -> Result<usize, StudyError> {
+    match (method, samples) {
+        (Method::Grid, Some(_)) => Err(invalid(
+            path,
+            "design.samples",
+            "applies to random and latin-hypercube designs only (a grid has every combination)",
+        )),
+        (Method::Grid, None) => Ok(0),
+        (_, Some(n)) if (1..=MAX_SAMPLES).contains(&n) => Ok(n),
+        (_, Some(n)) => Err(invalid(
+            path,
+            "design.samples",
+            format!("must be 1 to {MAX_SAMPLES} (got {n})"),
+        )),
+        (_, None) => Err(invalid(
+            path,
+            "design.samples",
+            "is required for a random or latin-hypercube design",
+        )),
+    }
+}
+
+/// The `[[axis]]` tables in order: each key varied once, never `seed` or `name`.
+fn axes(path: &Path, method: Method, raw: &[AxisSection]) -> Result<Vec<Axis>, StudyError> {
+    let mut axes = Vec::with_capacity(raw.len());
+    for (k, a) in raw.iter().enumerate() {
+        let at = format!("axis[{k}]");
+        let key = a.key.trim();
+        if key.is_empty() {
+            return Err(invalid(path, &format!("{at}.key"), "must not be empty"));
+        }
+        if key == "seed" || key == "name" {
+            return Err(invalid(
+                path,
+                &format!("{at}.key"),
+                format!("`{key}` cannot be varied (seeds come from `seed` and `replicates`)"),
+            ));
+        }
+        if axes.iter().any(|x: &Axis| x.key == key) {
+            return Err(invalid(
+                path,
+                &format!("{at}.key"),
+                format!("`{key}` is varied twice"),
+            ));
+        }
+        let range = match (&a.values, &a.min, &a.max) {
+            (Some(v), None, None) => axis_values(path, &at, v, a.steps)?,
+            (None, Some(lo), Some(hi)) => axis_range(path, &at, method, lo, hi, a.steps)?,
+            _ => {
+                return Err(invalid(
+                    path,
+                    &at,
+                    "needs either `values = [...]` or both `min` and `max`",
+                ))
+            }
+        };
+        axes.push(Axis {
+            key: key.to_string(),
+            range,
+        });
+    }
+    Ok(axes)
+}
+
+/// An axis over listed values (`at` is its key, `axis[k]`): some, and no `steps`.
+fn axis_values(
+    path: &Path,
+    at: &str,
+    values: &[toml::Value],
+    steps: Option<usize>,
+) -> Result<AxisRange, StudyError> {
+    if values.is_empty() {
+        return Err(invalid(path, &format!("{at}.values"), "must not be empty"));
+    }
+    if steps.is_some() {
+        return Err(invalid(
+            path,
+            &format!("{at}.steps"),
+            "applies to a min/max range only",
+        ));
+    }
+    Ok(AxisRange::Values(values.to_vec()))
+}
+
+/// An axis over [min, max] (`at` is its key, `axis[k]`): finite numbers with min < max,
+/// integers within ±2⁵³, and grid steps for a grid only.
+fn axis_range(
+    path: &Path,
+    at: &str,
+    method: Method,
+    lo: &toml::Value,
+    hi: &toml::Value,
+    steps: Option<usize>,
+) -> Result<AxisRange, StudyError> {
+    let (Some(min), Some(max)) = (number(lo), number(hi)) else {
+        return Err(invalid(
+            path,
+            &format!("{at}.min"),
+            "min and max must be numbers",
+        ));
+    };
+    if !(min.is_finite() && max.is_finite() && min < max) {
+        return Err(invalid(
+            path,
+            &format!("{at}.max"),
+            format!("must be finite and above min (got min {min}, max {max})"),
+        ));
+    }
+    let integer = lo.is_integer() && hi.is_integer();
+    if integer && (min.abs() > MAX_INTEGER_AXIS || max.abs() > MAX_INTEGER_AXIS) {
+        return Err(invalid(
+            path,
+            &format!("{at}.max"),
+            format!("an integer range must lie within ±2^53 (got min {min}, max {max})"),
+        ));
+    }
+    Ok(AxisRange::Range {
+        min,
+        max,
+        integer,
+        steps: range_steps(path, at, method, steps)?,
+    })
+}
+
+/// A range axis' `steps`: 2 to [`MAX_CASES`] for a grid, absent otherwise.
+fn range_steps(
+    path: &Path,
+    at: &str,
+    method: Method,
+    steps: Option<usize>,
+) -> Result<usize, StudyError> {
+    match (method, steps) {
+        (Method::Grid, Some(s)) if (2..=MAX_CASES).contains(&s) => Ok(s),
+        (Method::Grid, Some(s)) if s >= 2 => Err(invalid(
+            path,
+            &format!("{at}.steps"),
+            format!("must be 2 to {MAX_CASES} (got {s})"),
+        )),
+        (Method::Grid, _) => Err(invalid(
+            path,
+            &format!("{at}.steps"),
+            "a grid over a min/max range needs steps ≥ 2",
+        )),
+        (_, Some(_)) => Err(invalid(
+            path,
+            &format!("{at}.steps"),
+            "applies to a grid design only",
+        )),
+        (_, None) => Ok(0),
+    }
 }
