@@ -67,55 +67,98 @@ fn ok<T: std::fmt::Debug>(r: tokio_modbus::Result<T>, what: &str) -> T {
     }
 }
 
+/// The emulator with the addresses and valve words the test writes.
+struct Rig {
+    map: ChannelMap,
+    emu: Emulator,
+    /// The first valve register.
+    valves: u16,
+    /// The enable coil.
+    enable: u16,
+    one_v: Vec<u16>,
+    two_v: Vec<u16>,
+    minus_v: Vec<u16>,
+}
+
+impl Rig {
+    fn start() -> Self {
+        let (map, emu) = start();
+        Self {
+            valves: map.valves[0].channel.register.address,
+            enable: map.enable.expect("the map has an enable coil").address,
+            one_v: valve_words(&map, 1.0),
+            two_v: valve_words(&map, 2.0),
+            minus_v: valve_words(&map, -3.0),
+            map,
+            emu,
+        }
+    }
+
+    fn client(&self) -> sync::Context {
+        client(&self.map, &self.emu)
+    }
+}
+
 #[test]
 fn a_second_client_reads_but_cannot_write_until_the_writer_disconnects() {
-    let (map, emu) = start();
-    let valves = map.valves[0].channel.register.address;
-    let enable = map.enable.expect("the map has an enable coil").address;
-    let (one_v, two_v, minus_v) = (
-        valve_words(&map, 1.0),
-        valve_words(&map, 2.0),
-        valve_words(&map, -3.0),
-    );
+    let rig = Rig::start();
+    let mut first = rig.client();
+    let mut second = rig.client();
+    first_client_becomes_the_writer(&rig, &mut first, &mut second);
+    second_client_is_refused_but_served_reads(&rig, &mut second);
+    writer_writes_and_safe_writes_go_through(&rig, &mut first, &mut second);
+    second_client_takes_over_once_the_writer_goes(&rig, first, &mut second);
+    rig.emu.stop();
+}
 
-    let mut first = client(&map, &emu);
-    let mut second = client(&map, &emu);
-    // Both connected; nobody has written yet.
+/// Both connected, nobody has written yet; the first to write becomes the writer.
+fn first_client_becomes_the_writer(
+    rig: &Rig,
+    first: &mut sync::Context,
+    second: &mut sync::Context,
+) {
     ok(
-        second.read_holding_registers(valves, 2),
+        second.read_holding_registers(rig.valves, 2),
         "read before any write",
     );
-    assert_eq!(emu.snapshot().writer, None);
+    assert_eq!(rig.emu.snapshot().writer, None);
 
     ok(
-        first.write_multiple_registers(valves, &one_v),
+        first.write_multiple_registers(rig.valves, &rig.one_v),
         "first client's valve write",
     );
     ok(
-        first.write_single_coil(enable, true),
+        first.write_single_coil(rig.enable, true),
         "first client's enable",
     );
-    assert!(emu.snapshot().writer.is_some(), "the first client writes");
+    assert!(
+        rig.emu.snapshot().writer.is_some(),
+        "the first client writes"
+    );
+}
 
+/// The second client's writes are refused and change nothing; its reads are served and show
+/// the first client's values.
+fn second_client_is_refused_but_served_reads(rig: &Rig, second: &mut sync::Context) {
+    let (map, valves, enable) = (&rig.map, rig.valves, rig.enable);
     busy(
-        second.write_multiple_registers(valves, &minus_v),
+        second.write_multiple_registers(valves, &rig.minus_v),
         "second client's valve write",
     );
     busy(
-        second.write_single_register(valves + 1, minus_v[1]),
+        second.write_single_register(valves + 1, rig.minus_v[1]),
         "second client's single register",
     );
     busy(
         second.write_single_coil(enable, true),
         "second client's enable on",
     );
-    // Its reads are served and show the first client's values.
     assert_eq!(
         ok(
             second.read_holding_registers(valves, 2),
             "second client's read"
         ),
-        one_v
+        rig.one_v
     );
     assert_eq!(ok(second.read_coils(enable, 1), "read enable"), vec![true]);
     let inputs = ok(
@@ -123,7 +166,7 @@ fn a_second_client_reads_but_cannot_write_until_the_writer_disconnects() {
         "second client's sensor read",
     );
     assert_eq!(inputs.len(), usize::from(map.read_blocks[0].count));
-    let snap = emu.snapshot();
+    let snap = rig.emu.snapshot();
     assert_eq!(snap.refused_writes, 3);
     assert!(snap.enabled);
     assert!(
@@ -133,39 +176,57 @@ fn a_second_client_reads_but_cannot_write_until_the_writer_disconnects() {
         "{:?}",
         snap.valve_registers_v
     );
+}
 
-    // The writer's writes go on going through.
+/// The writer's writes go on going through; driving the outputs safe is never refused, and
+/// takes nothing from the writer.
+fn writer_writes_and_safe_writes_go_through(
+    rig: &Rig,
+    first: &mut sync::Context,
+    second: &mut sync::Context,
+) {
+    let (valves, enable) = (rig.valves, rig.enable);
     ok(
-        first.write_multiple_registers(valves, &two_v),
+        first.write_multiple_registers(valves, &rig.two_v),
         "first client's second write",
     );
-    assert_eq!(ok(first.read_holding_registers(valves, 2), "read"), two_v);
+    assert_eq!(
+        ok(first.read_holding_registers(valves, 2), "read"),
+        rig.two_v
+    );
 
-    // Driving the outputs safe is never refused, and takes nothing from the writer.
     ok(
-        second.write_multiple_registers(valves, &valve_words(&map, 0.0)),
+        second.write_multiple_registers(valves, &valve_words(&rig.map, 0.0)),
         "second client's 0 V",
     );
     ok(
         second.write_single_coil(enable, false),
         "second client's enable off",
     );
-    let snap = emu.snapshot();
+    let snap = rig.emu.snapshot();
     assert!(snap.valve_registers_v.iter().all(|&u| u == 0.0) && !snap.enabled);
     busy(
-        second.write_multiple_registers(valves, &minus_v),
+        second.write_multiple_registers(valves, &rig.minus_v),
         "second client after its safe write",
     );
     ok(
-        first.write_multiple_registers(valves, &one_v),
+        first.write_multiple_registers(valves, &rig.one_v),
         "first client after the safe write",
     );
+}
 
-    // The writer goes; the second may write once the emulator has seen the connection close.
+/// The writer goes; the second may write once the emulator has seen the connection close, and
+/// then it is the writer and a newcomer is refused.
+fn second_client_takes_over_once_the_writer_goes(
+    rig: &Rig,
+    first: sync::Context,
+    second: &mut sync::Context,
+) {
+    let (valves, enable) = (rig.valves, rig.enable);
     drop(first);
     let mut landed = false;
     for _ in 0..500 {
-        match second.write_multiple_registers(valves, &minus_v) {
+        match second.write_multiple_registers(valves, &rig.minus_v) {
             Ok(Ok(())) => {
                 landed = true;
                 break;
@@ -179,17 +240,15 @@ fn a_second_client_reads_but_cannot_write_until_the_writer_disconnects() {
     assert!(landed, "the writer's close was never noticed");
     assert_eq!(
         ok(second.read_holding_registers(valves, 2), "read back"),
-        minus_v
+        rig.minus_v
     );
-    // Now the second is the writer and a newcomer is refused.
-    let mut third = client(&map, &emu);
+    let mut third = rig.client();
     busy(
-        third.write_multiple_registers(valves, &one_v),
+        third.write_multiple_registers(valves, &rig.one_v),
         "third client's write",
     );
     ok(
         second.write_single_coil(enable, true),
         "second client's enable",
     );
-    emu.stop();
 }
