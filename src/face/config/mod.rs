@@ -3,7 +3,7 @@
 //! values are errors that name the file and key (`assets/scenarios/README.md`, "Face scenarios").
 //!
 //! This module holds the limits and the validated types (lengths in m, times in s, pressures in
-//! Pa, forces in N, valve commands in V); [`file`] holds the file as written and [`validate`] the
+//! Pa, forces in N, valve commands in V); `file` holds the file as written and `validate` the
 //! checks that turn one into the other.
 
 mod file;

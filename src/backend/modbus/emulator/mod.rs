@@ -34,8 +34,8 @@
 //! (`log`: a connection's first refusal at WARN, the rest at TRACE) and show in
 //! [`EmulatorSnapshot`].
 //!
-//! The register state and the plant step are in [`state`], the one-writer rule in [`writer`],
-//! the Modbus TCP server and the plant clock in [`server`]; times in s, valve commands in V,
+//! The register state and the plant step are in `state`, the one-writer rule in `writer`,
+//! the Modbus TCP server and the plant clock in `server`; times in s, valve commands in V,
 //! positions in m.
 
 mod server;

@@ -10,8 +10,8 @@
 //! Errors name the file and the key (`position[2].address`); TOML syntax errors, unknown keys
 //! and unknown types or tables carry the parser's line and column.
 //!
-//! The raw-count ↔ SI encodings are in [`encoding`], the checks of the file against the schema
-//! in [`check`] (`validate`), the planning of the sensor reads in [`plan`].
+//! The raw-count ↔ SI encodings are in `encoding`, the checks of the file against the schema
+//! in `check` (`validate`), the planning of the sensor reads in `plan`.
 
 mod check;
 mod encoding;
