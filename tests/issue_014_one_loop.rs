@@ -128,3 +128,55 @@ fn the_same_readings_give_the_same_commands_on_the_plant_and_on_the_twin() {
         );
     }
 }
+
+/// The face is a backend like the others: its rams (cylinders 0..n) and its legs (support i's
+/// leg k is cylinder n + 2i + k) take their valve commands from the loop's control phase, a
+/// leg's being the open-loop set, lower or lock command its phase asks for.
+#[test]
+fn the_face_is_driven_through_the_loop_rams_and_legs_alike() {
+    use facetwin::face::cycle::Phase;
+    use facetwin::face::FaceSim;
+    let text = std::fs::read_to_string(asset("assets/scenarios/face-30.toml"))
+        .expect("face")
+        .replace("supports = 30", "supports = 8");
+    let cfg = FaceScenario::from_toml(&text, &asset("assets/scenarios/face-8.toml")).expect("face");
+    let (set_v, lower_v) = (cfg.legs.set_command_v, cfg.legs.lower_command_v);
+    let mut sim = FaceSim::new(cfg).expect("face");
+    let n = sim.cfg.supports;
+    assert_eq!(Backend::cylinders(&sim), 3 * n);
+    let legs_v = |sim: &FaceSim, i: usize| {
+        [
+            Backend::applied_v(sim, n + 2 * i),
+            Backend::applied_v(sim, n + 2 * i + 1),
+        ]
+    };
+    let (mut saw_set, mut saw_lower, mut saw_pull) = (false, false, false);
+    while sim.time_s() < 60.0 && !(saw_set && saw_lower && saw_pull) {
+        sim.step();
+        for i in 0..n {
+            let s = sim.sample(i);
+            let v = legs_v(&sim, i);
+            for u in v {
+                assert!(
+                    u == 0.0 || u == set_v || u == lower_v,
+                    "support {i}: leg valve at {u} V"
+                );
+            }
+            match s.phase {
+                Phase::Setting if v == [set_v; 2] => saw_set = true,
+                Phase::Lowering if v == [lower_v; 2] => saw_lower = true,
+                Phase::Pulling if s.ram_command_v.abs() > 0.1 => {
+                    // the ram's command is the one the loop wrote
+                    assert_eq!(Backend::applied_v(&sim, i), s.ram_command_v);
+                    assert_eq!(Backend::accepted_v(&sim, i), s.ram_command_v);
+                    saw_pull = true;
+                }
+                Phase::Set => assert_eq!(v, [0.0; 2], "support {i}: a set support's legs lock"),
+                _ => {}
+            }
+        }
+    }
+    assert!(saw_set, "a setting support's legs got the set command");
+    assert!(saw_lower, "a lowering support's legs got the lower command");
+    assert!(saw_pull, "a pulling ram was driven by its controller");
+}

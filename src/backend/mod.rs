@@ -135,6 +135,12 @@ pub trait Backend: Send {
     fn accepted_v(&self, i: usize) -> f64 {
         self.applied_v(i)
     }
+    /// What the backend itself asks of its cylinders, where it decides that (the face: its
+    /// sequencer's references, the legs' open-loop valves, the start of each move); `None`:
+    /// the loop's own reference for every cylinder.
+    fn demands(&self) -> Option<&dyn crate::control::Demands> {
+        None
+    }
     /// The true state of cylinder `i` at loop time `t_s`, where the backend knows it.
     fn truth(&self, _i: usize, _t_s: f64) -> Option<PlantTruth> {
         None
@@ -170,6 +176,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn accepted_v(&self, i: usize) -> f64 {
         (**self).accepted_v(i)
+    }
+    fn demands(&self) -> Option<&dyn crate::control::Demands> {
+        (**self).demands()
     }
     fn truth(&self, i: usize, t_s: f64) -> Option<PlantTruth> {
         (**self).truth(i, t_s)

@@ -21,6 +21,29 @@ pub trait Demands {
     fn reference(&self, i: usize, t_s: f64) -> Option<ReferenceSample>;
     /// The move cylinder `i` takes part in: cylinders of the same move are coupled.
     fn move_of(&self, i: usize) -> u32;
+    /// Cylinder `i` starts a new move this sample from the stroke `y0` [m]: its controller
+    /// is reset to it and its neighbours forget its estimate (`None`: it goes on).
+    fn restart_m(&self, _i: usize) -> Option<f64> {
+        None
+    }
+    /// An open-loop valve command for cylinder `i` [V] (a leg's set, lower or lock), which
+    /// takes the place of any controller (`None`: position control or 0 V).
+    fn valve_v(&self, _i: usize) -> Option<f64> {
+        None
+    }
+}
+
+/// No demand at all: every cylinder at 0 V (the fallback of a backend that brings its own).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoDemands;
+
+impl Demands for NoDemands {
+    fn reference(&self, _i: usize, _t_s: f64) -> Option<ReferenceSample> {
+        None
+    }
+    fn move_of(&self, _i: usize) -> u32 {
+        0
+    }
 }
 
 /// Every cylinder follows the one trajectory, all in one move.
@@ -34,7 +57,7 @@ impl Demands for PointToPoint {
 }
 
 /// The control state of a group of cylinders between samples.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct ControlGroup {
     estimates: Vec<TrackingEstimate>,
     previous: Vec<TrackingEstimate>,
@@ -69,11 +92,13 @@ impl ControlGroup {
         }
     }
 
-    /// One sample at `t_s`: every cylinder with a reference runs its controller on
+    /// One sample at `t_s`: a cylinder whose move restarts has its controller reset first;
+    /// a cylinder with an open-loop valve command gets it; every other one with a reference
+    /// (and a controller) runs its controller on
     /// `measure(i)` (called only for those, in index order) with the reference taken
     /// `reference_lead_s` ahead (the reference now where none lies that far ahead), coupled
     /// to its neighbours by the rule of the module doc; its command is clamped to
-    /// ±`envelope_v`. A cylinder without a reference gets 0 V.
+    /// ±`envelope_v`. A cylinder with neither gets 0 V.
     pub fn step(
         &mut self,
         controllers: &mut [Box<dyn Controller>],
@@ -82,15 +107,26 @@ impl ControlGroup {
         t_s: f64,
         envelope_v: f64,
     ) {
-        let n = self.commands_v.len().min(controllers.len());
+        let n = self.commands_v.len();
+        for (i, c) in controllers.iter_mut().enumerate().take(n) {
+            if let Some(y0) = demands.restart_m(i) {
+                c.reset(y0);
+                self.forget(i);
+            }
+        }
         self.previous.clone_from(&self.estimates);
         for i in 0..n {
-            self.references[i] = demands.reference(i, t_s);
+            let open_loop = demands.valve_v(i);
+            self.references[i] = match open_loop {
+                Some(_) => None,
+                None if i < controllers.len() => demands.reference(i, t_s),
+                None => None,
+            };
             self.moves[i] = self.references[i].map(|_| demands.move_of(i));
         }
         for i in 0..n {
             let Some(now) = self.references[i] else {
-                self.commands_v[i] = 0.0;
+                self.commands_v[i] = demands.valve_v(i).unwrap_or(0.0);
                 self.outputs[i] = ControlOutput::default();
                 continue;
             };

@@ -14,7 +14,7 @@ use crate::reference::ReferenceSample;
 use serde::Serialize;
 
 pub use differentiator::{Discretisation, LevantDifferentiator};
-pub use group::{ControlGroup, Demands};
+pub use group::{ControlGroup, Demands, NoDemands};
 pub use model::NominalModel;
 pub use pi::{PiConfig, PiController};
 pub use rbf::{RbfConfig, RbfNetwork};

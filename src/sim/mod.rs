@@ -1,5 +1,7 @@
-//! The run loop: drives any [`Backend`] — the standalone plant, the twin or a real rig — with
-//! the scenario's controllers. The loop and the controllers never know which backend it is.
+//! The run loop: drives any [`Backend`] — the standalone plant, the twin's rams, a real rig —
+//! with the scenario's controllers; its **control** and **actuate** phases ([`control`],
+//! [`actuate`]) also drive each step of the face ([`crate::face::FaceSim`], whose sequencer
+//! brings its own demands). The loop and the controllers never know which backend it is.
 //!
 //! Each control sample k (t = k·T) goes through the phases
 //! **wait** (the pacer: simulated time, or the monotonic clock on hardware; a sample whose
@@ -27,7 +29,7 @@ pub mod record;
 use crate::backend::{
     Backend, Pacer, PlantBackend, Readings, SimulatedClock, TripReason, Watchdog,
 };
-use crate::control::group::ControlGroup;
+use crate::control::group::{ControlGroup, Demands};
 use crate::control::{ControlOutput, Controller};
 use crate::reference::PointToPoint;
 use crate::scenario::Scenario;
@@ -323,16 +325,23 @@ impl<'a> LoopRun<'a> {
             started.map_err(fail)?;
         }
         // control
-        let readings = &self.readings;
-        self.ctl.step(
+        control(
+            &mut self.ctl,
             controllers,
+            &*self.guard.backend,
             &self.settings.reference,
-            |i| readings.positions_m[i],
+            &self.readings,
             t_s,
             arming_envelope_v(self.settings, self.armed_at_s, t_s),
         );
         // actuate
-        let write_done_s = self.actuate(controllers, pacer).map_err(fail)?;
+        let write_done_s = if self.guard.armed {
+            actuate(&mut *self.guard.backend, &self.ctl, controllers)
+                .map_err(|e| fail(TripReason::WriteFailed(e.to_string())))?;
+            Some(pacer.now_s())
+        } else {
+            None
+        };
         // record
         self.record(t_s, sink);
         // integrate
@@ -383,28 +392,6 @@ impl<'a> LoopRun<'a> {
             })
     }
 
-    /// The **actuate** phase: while armed, write the commands and tell the controllers what
-    /// the device took. When the write finished, if anything was written [s].
-    fn actuate(
-        &mut self,
-        controllers: &mut [Box<dyn Controller>],
-        pacer: &mut dyn Pacer,
-    ) -> Result<Option<f64>, TripReason> {
-        if !self.guard.armed {
-            return Ok(None);
-        }
-        self.guard
-            .backend
-            .write(&self.ctl.commands_v)
-            .map_err(|e| TripReason::WriteFailed(e.to_string()))?;
-        let done_s = pacer.now_s();
-        let n = self.ctl.commands_v.len();
-        for (i, c) in controllers.iter_mut().enumerate().take(n) {
-            c.observe_applied(self.guard.backend.accepted_v(i));
-        }
-        Ok(Some(done_s))
-    }
-
     /// The **record** phase, and the applied commands for the next check.
     fn record(&mut self, t_s: f64, sink: &mut dyn SampleSink) {
         let backend = &*self.guard.backend;
@@ -435,6 +422,43 @@ impl<'a> LoopRun<'a> {
             skipped_samples: self.skipped_samples,
         }
     }
+}
+
+/// The **control** phase of every loop (the cylinder loop's and the face's step): the
+/// group's controllers on the readings, with the backend's own demands where it has them
+/// (the face), else `reference` for every cylinder; commands within ±`envelope_v` [V].
+pub fn control(
+    group: &mut ControlGroup,
+    controllers: &mut [Box<dyn Controller>],
+    backend: &dyn Backend,
+    reference: &dyn Demands,
+    readings: &Readings,
+    t_s: f64,
+    envelope_v: f64,
+) {
+    let demands = backend.demands().unwrap_or(reference);
+    group.step(
+        controllers,
+        demands,
+        |i| readings.positions_m[i],
+        t_s,
+        envelope_v,
+    );
+}
+
+/// The **actuate** phase of every loop: write the group's commands, then tell each
+/// controller the command the device took ([`Backend::accepted_v`]).
+pub fn actuate(
+    backend: &mut dyn Backend,
+    group: &ControlGroup,
+    controllers: &mut [Box<dyn Controller>],
+) -> Result<(), crate::backend::BackendError> {
+    backend.write(&group.commands_v)?;
+    let n = group.commands_v.len();
+    for (i, c) in controllers.iter_mut().enumerate().take(n) {
+        c.observe_applied(backend.accepted_v(i));
+    }
+    Ok(())
 }
 
 /// The **record** phase: the reference, the readings, the applied command and — where the

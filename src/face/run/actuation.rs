@@ -1,16 +1,13 @@
-//! Actuation (the **measure and control** and **actuate** phases of a step of Δt =
-//! `physics_dt_s` [s]): the stroke q [m] of each ram under position control through its seeded
-//! sensor, its controller in the face's [`ControlGroup`] (the one control phase every loop
-//! uses) with the sequencer's reference ([`RamDemands`]); a ram driven from outside takes that
-//! command (it writes it with [`FaceSim::set_ram_command`]). Then every simulated cylinder's valve and chambers over Δt at the hydraulic
-//! sub-step (eqs 2–3), and its force F = A1·P1 − A2·P2 [N] (plus the ram's disturbance
-//! A_i·sin(ωt + φ_i)) equal and opposite along its joint; the legs' valves open loop: the set
-//! command until the set pressure, the lower command until the lowering distance, else closed.
+//! Actuation (the **actuate** phase of a step of Δt = `physics_dt_s` [s], after the loop's
+//! control phase has written the valve commands; see [`super::backend`]): every simulated
+//! cylinder's valve and chambers over Δt at the hydraulic sub-step (eqs 2–3), and its force
+//! F = A1·P1 − A2·P2 [N] (plus the ram's disturbance A_i·sin(ωt + φ_i)) equal and opposite
+//! along its joint; the legs' open-loop valve commands (set, lower, lock) that the face asks
+//! of the loop; the rams' true tracking errors [m] for the metrics.
 
 use super::modes::Mode;
-use super::sequencing::RamDemands;
-use super::{FaceSim, RamDriver};
-use crate::control::ControlGroup;
+use super::FaceSim;
+use crate::control::Demands;
 use crate::face::config::FaceScenario;
 use crate::face::cycle::Phase;
 use rand::rngs::StdRng;
@@ -33,49 +30,36 @@ pub fn draw_disturbance(cfg: &FaceScenario) -> Vec<(f64, f64)> {
 }
 
 impl FaceSim {
-    /// Measure, control and apply every cylinder's force for the coming step.
-    pub(super) fn actuate(&mut self, t_s: f64) {
-        self.control_rams(t_s);
-        self.record_ram_errors();
-        self.apply_cylinder_forces(t_s);
-        self.record_sync();
-    }
-
-    /// The **measure and control** phase: the rams under position control in one
-    /// [`ControlGroup`] step; a ram driven from outside keeps the command it was given.
-    fn control_rams(&mut self, t_s: f64) {
-        let demands = RamDemands {
-            cycles: &self.cycles,
-            sequencer: &self.sequencer,
-            face: &self.face,
-            modes: &self.modes,
-            drivers: &self.drivers,
-            snake_length_m: self.cfg.advance.snake_supports as f64 * crate::face::world::PITCH_M,
-        };
-        let (sensors, face) = (&mut self.sensors, &self.face);
-        self.control.step(
-            &mut self.controllers,
-            &demands,
-            |i| sensors[i].measure(face.supports[i].ram.state(&face.world.bodies).q_m),
-            t_s,
-            f64::INFINITY,
-        );
-        for i in 0..self.cfg.supports {
-            if self.modes[i] != Mode::Frozen && self.drivers[i] == RamDriver::Face {
-                self.ram_command_v[i] = self.control.commands_v[i];
+    /// Leg `k` of support `i`'s valve command [V], open loop: the set command until the set
+    /// pressure while setting, the lower command until the lowering distance while lowering,
+    /// else closed (locked). Only a fully simulated support's legs move.
+    pub(super) fn leg_valve_v(&self, i: usize, k: usize) -> f64 {
+        if self.modes[i] != Mode::Full {
+            return 0.0;
+        }
+        let legs_cfg = &self.cfg.legs;
+        let p1 = self.legs[i][k].pressures.cap_pa;
+        match self.cycles[i].phase {
+            Phase::Setting if p1 < legs_cfg.set_pressure_pa => legs_cfg.set_command_v,
+            Phase::Lowering
+                if self.cycles[i].legs_at_lowering_m[k] - self.leg_states(i)[k].q_m
+                    < legs_cfg.lower_distance_m =>
+            {
+                legs_cfg.lower_command_v
             }
+            _ => 0.0,
         }
     }
 
-    /// Each controlled ram's true error e = q − r [m], and the pulls' accumulated tracking.
-    fn record_ram_errors(&mut self) {
-        let ControlGroup { references, .. } = &self.control;
+    /// Each controlled ram's true error e = q − r [m] at `t_s`, and the pulls' accumulated
+    /// tracking.
+    pub(super) fn record_ram_errors(&mut self, t_s: f64) {
         for i in 0..self.cfg.supports {
             if self.modes[i] == Mode::Frozen {
                 continue;
             }
             self.ram_error_m[i] = 0.0;
-            let Some(r_now) = references[i] else {
+            let Some(r_now) = self.reference(i, t_s) else {
                 continue;
             };
             let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
@@ -88,10 +72,9 @@ impl FaceSim {
     }
 
     /// The **actuate** phase: every simulated cylinder's chambers over the step and its force.
-    fn apply_cylinder_forces(&mut self, t_s: f64) {
+    pub(super) fn apply_cylinder_forces(&mut self, t_s: f64) {
         let dt = self.cfg.physics_dt_s;
         let sub = self.cfg.hydraulic_substep_s;
-        let legs_cfg = self.cfg.legs;
         for i in 0..self.cfg.supports {
             if self.modes[i] == Mode::Frozen {
                 continue;
@@ -110,17 +93,7 @@ impl FaceSim {
             }
             let legs = self.leg_states(i);
             for k in 0..2 {
-                let p1 = self.legs[i][k].pressures.cap_pa;
-                let u = match self.cycles[i].phase {
-                    Phase::Setting if p1 < legs_cfg.set_pressure_pa => legs_cfg.set_command_v,
-                    Phase::Lowering
-                        if self.cycles[i].legs_at_lowering_m[k] - legs[k].q_m
-                            < legs_cfg.lower_distance_m =>
-                    {
-                        legs_cfg.lower_command_v
-                    }
-                    _ => 0.0,
-                };
+                let u = self.leg_command_v[i][k];
                 let f = self.legs[i][k].advance(
                     legs[k].q_m + LEG_STROKE_OFFSET_M,
                     legs[k].v_m_s,
@@ -135,7 +108,7 @@ impl FaceSim {
     }
 
     /// The synchronisation of the pulling groups: |e_i − e_(i−1)| of adjacent pulling supports.
-    fn record_sync(&mut self) {
+    pub(super) fn record_sync(&mut self) {
         for i in 1..self.cfg.supports {
             if self.cycles[i].phase == Phase::Pulling && self.cycles[i - 1].phase == Phase::Pulling
             {

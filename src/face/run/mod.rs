@@ -1,12 +1,14 @@
-//! The running face ([`FaceSim`]). Each physics step of `physics_dt_s` [s]:
-//! **sequence** (`sequencing`: phase transitions from the strokes and pressures, with the face
-//! alignment's survey and correction moves when it is on, `alignment`) → **simulate**
-//! (`modes`: which supports the solver simulates) → **grip** (`grip`: the bases' static
-//! friction) → **measure and control** (`actuation`: ram strokes through the seeded sensor, the
-//! rams' controllers in one [`crate::control::ControlGroup`]; open-loop leg valves) →
-//! **actuate** (`actuation`: every cylinder's chambers over the step at the hydraulic
-//! sub-step; equal and opposite forces along its joint) → **integrate** (one rapier step) →
-//! **record** (`metrics`: pull tracking and synchronisation as the step goes, the lines at the
+//! The running face ([`FaceSim`]), a [`crate::backend::Backend`] that the run loop's phases
+//! drive (see `backend`). Each physics step of `physics_dt_s` [s]:
+//! **read** — the face's own phases first: sequence (`sequencing`: phase transitions from the
+//! strokes and pressures, with the face alignment's survey and correction moves when it is on,
+//! `alignment`), simulate (`modes`: which supports the solver simulates), grip (`grip`: the
+//! bases' static friction); then the ram strokes through the seeded sensor → **control** (the
+//! loop's [`crate::control::ControlGroup`]: the rams' controllers on the sequencer's
+//! references, the legs' open-loop set / lower / lock commands) → **actuate** (the commands
+//! written) → **integrate** (`actuation`: every cylinder's chambers over the step at the
+//! hydraulic sub-step, equal and opposite forces along its joint; one rapier step) →
+//! **record** (`metrics`: pull tracking and synchronisation as the steps go, the lines at the
 //! end of each cycle; the observer every `log_every_steps`).
 //!
 //! Supports far from any activity are frozen in place (see [`FaceWorld::set_frozen`]): those
@@ -15,14 +17,16 @@
 
 mod actuation;
 mod alignment;
+mod backend;
 mod grip;
 mod metrics;
 mod modes;
 mod sequencing;
 
 use super::config::FaceScenario;
-use super::cycle::{snake_reference, Phase, Sequencer, SupportCycle};
+use super::cycle::{Phase, Sequencer, SupportCycle};
 use super::world::{build, FaceWorld, PITCH_M};
+use crate::backend::Readings;
 use crate::control::{ControlGroup, Controller};
 use crate::hydraulics::CylinderForceElement;
 use crate::sim::noise::PositionSensor;
@@ -75,8 +79,17 @@ pub struct FaceSim {
     sensors: Vec<PositionSensor>,
     ram_command_v: Vec<f64>,
     ram_error_m: Vec<f64>,
-    /// The rams' control state (their tracking estimates, shared with the neighbours).
+    /// The control state of the face's cylinders (the rams' tracking estimates, shared with
+    /// the neighbours), held here between steps.
     control: ControlGroup,
+    /// The readings of the face's cylinders, held here between steps.
+    readings: Readings,
+    /// A ram whose move starts this step, from its stroke [m] (its controller is reset to it).
+    restarts: Vec<Option<f64>>,
+    /// Each support's leg valve commands [V].
+    leg_command_v: Vec<[f64; 2]>,
+    /// The commands of the last write, one per cylinder [V].
+    written_v: Vec<f64>,
     modes: Vec<Mode>,
     /// Base friction coefficient of each support.
     pub friction: Vec<f64>,
@@ -149,7 +162,11 @@ impl FaceSim {
             sensors,
             ram_command_v: vec![0.0; n],
             ram_error_m: vec![0.0; n],
-            control: ControlGroup::new(n),
+            control: ControlGroup::new(3 * n),
+            readings: Readings::new(3 * n),
+            restarts: vec![None; n],
+            leg_command_v: vec![[0.0; 2]; n],
+            written_v: vec![0.0; 3 * n],
             modes: vec![Mode::Frozen; n],
             friction,
             step: 0,
@@ -319,23 +336,6 @@ impl FaceSim {
             .map(|s| (s.y_m, f64::from(b[s.pan].translation().x)))
             .collect();
         (bases, pans)
-    }
-
-    /// One physics step.
-    pub fn step(&mut self) {
-        let t_s = self.time_s();
-        self.sequence(t_s);
-        let want = self.desired_modes();
-        self.apply_modes(&want);
-        self.update_grips(t_s);
-        self.actuate(t_s);
-        let front = self.sequencer.front.sample(t_s + self.cfg.physics_dt_s);
-        let (l, step) = (self.snake_length_m(), self.cfg.advance.step_m);
-        let done = self.sequencer.cycles_done as f64 * step;
-        self.face
-            .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
-        self.face.step();
-        self.step += 1;
     }
 
     /// Whether every body position is finite.

@@ -1,32 +1,26 @@
 //! Sequencing (the **sequence** phase of a step, at its start time t [s]): each support's phase
 //! from its legs' pressures [Pa] and strokes [m] and its ram's reference, the groups' advance
 //! behind the shearer, the push front, the end of a cycle; the references of the rams under
-//! position control ([`RamDemands`]).
+//! position control (the face's [`Demands`]).
 
 use super::modes::Mode;
 use super::{FaceSim, PullAccumulator, RamDriver, LEG_TIMEOUT_S, MOVE_SETTLE_S};
 use crate::control::Demands;
-use crate::face::cycle::{ram_move, snake_reference, Phase, Sequencer, SupportCycle};
-use crate::face::world::{FaceWorld, StrokeState, PITCH_M};
+use crate::face::cycle::{ram_move, snake_reference, Phase};
+use crate::face::world::{StrokeState, PITCH_M};
 use crate::reference::ReferenceSample;
 
-/// The face's demands on its rams: the sequencer's reference of each support under position
-/// control (pulling its base or pushing its pan), and its move (the supports pulling
-/// together, or pushing together).
-pub(super) struct RamDemands<'a> {
-    pub(super) cycles: &'a [SupportCycle],
-    pub(super) sequencer: &'a Sequencer,
-    pub(super) face: &'a FaceWorld,
-    pub(super) modes: &'a [Mode],
-    pub(super) drivers: &'a [RamDriver],
-    /// L = snake supports × pitch [m].
-    pub(super) snake_length_m: f64,
-}
-
-impl Demands for RamDemands<'_> {
-    /// The ram's reference of support `i` at `t_s`, if its ram is under position control.
+/// The face's demands on its cylinders (rams 0..n, then the legs: support i's leg k is
+/// cylinder n + 2i + k): the sequencer's reference of each ram under position control
+/// (pulling its base or pushing its pan) and its move (the supports pulling together, or
+/// pushing together), the start of each move from the ram's stroke, and the legs' open-loop
+/// valve commands.
+impl Demands for FaceSim {
     fn reference(&self, i: usize, t_s: f64) -> Option<ReferenceSample> {
-        if self.modes[i] == Mode::Frozen || self.drivers[i] != RamDriver::Face {
+        if i >= self.cfg.supports
+            || self.modes[i] == Mode::Frozen
+            || self.drivers[i] != RamDriver::Face
+        {
             return None;
         }
         let c = &self.cycles[i];
@@ -36,7 +30,7 @@ impl Demands for RamDemands<'_> {
             Phase::Pushing => Some(snake_reference(
                 &self.sequencer.front.sample(t_s),
                 self.face.supports[i].y_m,
-                self.snake_length_m,
+                self.snake_length_m(),
                 c.push_m,
                 c.push_from_m,
             )),
@@ -45,7 +39,16 @@ impl Demands for RamDemands<'_> {
     }
 
     fn move_of(&self, i: usize) -> u32 {
-        self.cycles[i].phase as u32
+        self.cycles.get(i).map_or(0, |c| c.phase as u32)
+    }
+
+    fn restart_m(&self, i: usize) -> Option<f64> {
+        self.restarts.get(i).copied().flatten()
+    }
+
+    fn valve_v(&self, i: usize) -> Option<f64> {
+        let n = self.cfg.supports;
+        (i >= n).then(|| self.leg_valve_v((i - n) / 2, (i - n) % 2))
     }
 }
 
@@ -74,8 +77,7 @@ impl FaceSim {
     pub(super) fn start_pull(&mut self, i: usize, stroke_m: f64, duration_s: f64, t_s: f64) {
         let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
         self.cycles[i].reference = Some(ram_move(&self.cfg.advance, q, stroke_m, duration_s, t_s));
-        self.controllers[i].reset(q);
-        self.control.forget(i);
+        self.restarts[i] = Some(q);
     }
 
     /// Phase transitions and the sequencer.
@@ -285,8 +287,7 @@ impl FaceSim {
                 && front > self.face.supports[i].y_m
             {
                 let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
-                self.controllers[i].reset(q);
-                self.control.forget(i);
+                self.restarts[i] = Some(q);
                 let (from_m, push_m) = if self.cfg.alignment.enabled {
                     // the pan's surveyed distance to its line
                     let (_, pan_x) = self.survey(i);

@@ -1,0 +1,160 @@
+//! The face as a [`Backend`]: the one run loop's phases drive it, as they drive the standalone
+//! plant, the twin's rams and a rig. Its cylinders are the n rams, then the 2n legs (support
+//! i's leg k is cylinder n + 2i + k). Each step of Δt = `physics_dt_s` [s] at t = step·Δt:
+//!
+//! - **read**: first the face's own phases at t — the sequencer and the alignment decide each
+//!   support's phase and its ram's reference ([`FaceSim`]'s [`crate::control::Demands`]),
+//!   then which supports the solver simulates and the bases' grips — then the strokes: a ram
+//!   under position control through its seeded sensor [m] (NaN for the others, whose sensors
+//!   draw nothing), a leg's true stroke; every cylinder's chamber pressures [Pa].
+//! - **write**: the valve commands [V] — a ram's from its controller (one driven from outside
+//!   keeps what [`FaceSim::set_ram_command`] wrote), a leg's set / lower / lock command;
+//!   a frozen support takes none.
+//! - **advance**: the rams' true errors for the metrics, every simulated cylinder's chambers
+//!   and forces over Δt, the synchronisation metric, the conveyor's drive frames, one rapier
+//!   step.
+//!
+//! Arming is a no-op: a simulated valve is live.
+
+use super::modes::Mode;
+use super::{FaceSim, RamDriver};
+use crate::backend::{Backend, BackendError, Readings};
+use crate::control::{Demands, NoDemands};
+use crate::face::cycle::snake_reference;
+
+impl FaceSim {
+    /// One physics step through the run loop's phases: **read** → **control** (the rams'
+    /// controllers in one [`crate::control::ControlGroup`]) → **actuate** (write) → **integrate** (advance).
+    pub fn step(&mut self) {
+        let t_s = self.time_s();
+        let dt = self.cfg.physics_dt_s;
+        let mut controllers = std::mem::take(&mut self.controllers);
+        let mut group = std::mem::take(&mut self.control);
+        let mut readings = std::mem::take(&mut self.readings);
+        let stepped = self.read(t_s, &mut readings).and_then(|()| {
+            crate::sim::control(
+                &mut group,
+                &mut controllers,
+                self,
+                &NoDemands,
+                &readings,
+                t_s,
+                f64::INFINITY,
+            );
+            crate::sim::actuate(self, &group, &mut controllers)?;
+            self.advance(t_s, dt)
+        });
+        if let Err(e) = stepped {
+            self.events.push(format!("{t_s:.3} s: step failed: {e}"));
+        }
+        self.controllers = controllers;
+        self.control = group;
+        self.readings = readings;
+    }
+
+    /// The number of the face's cylinders: rams and legs.
+    fn cylinder_count(&self) -> usize {
+        3 * self.cfg.supports
+    }
+}
+
+impl Backend for FaceSim {
+    fn describe(&self) -> String {
+        format!("face twin ({} supports)", self.cfg.supports)
+    }
+
+    fn cylinders(&self) -> usize {
+        self.cylinder_count()
+    }
+
+    fn arm(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+
+    fn disarm(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+
+    fn read(&mut self, t_s: f64, readings: &mut Readings) -> Result<(), BackendError> {
+        self.sequence(t_s);
+        let want = self.desired_modes();
+        self.apply_modes(&want);
+        self.update_grips(t_s);
+        let n = self.cfg.supports;
+        if readings.positions_m.len() != self.cylinder_count() {
+            *readings = Readings::new(self.cylinder_count());
+        }
+        readings.t_s = t_s;
+        for i in 0..n {
+            let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
+            readings.positions_m[i] = if self.reference(i, t_s).is_some() {
+                self.sensors[i].measure(q_m)
+            } else {
+                f64::NAN
+            };
+            readings.pressures[i] = Some(self.rams[i].pressures);
+            let legs = self.leg_states(i);
+            for k in 0..2 {
+                readings.positions_m[n + 2 * i + k] = legs[k].q_m;
+                readings.pressures[n + 2 * i + k] = Some(self.legs[i][k].pressures);
+            }
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, commands_v: &[f64]) -> Result<(), BackendError> {
+        let n = self.cfg.supports;
+        if commands_v.len() != self.cylinder_count() {
+            return Err(BackendError::Usage(format!(
+                "{} commands for {} cylinders",
+                commands_v.len(),
+                self.cylinder_count()
+            )));
+        }
+        self.written_v.clone_from_slice(commands_v);
+        for i in 0..n {
+            if self.modes[i] == Mode::Frozen {
+                continue;
+            }
+            if self.drivers[i] == RamDriver::Face {
+                self.ram_command_v[i] = commands_v[i];
+            }
+            self.leg_command_v[i] = [commands_v[n + 2 * i], commands_v[n + 2 * i + 1]];
+        }
+        Ok(())
+    }
+
+    fn applied_v(&self, i: usize) -> f64 {
+        let n = self.cfg.supports;
+        if i < n {
+            self.ram_command_v[i]
+        } else {
+            self.leg_command_v
+                .get((i - n) / 2)
+                .map_or(0.0, |l| l[(i - n) % 2])
+        }
+    }
+
+    fn accepted_v(&self, i: usize) -> f64 {
+        self.written_v.get(i).copied().unwrap_or(0.0)
+    }
+
+    fn demands(&self) -> Option<&dyn Demands> {
+        Some(self)
+    }
+
+    fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
+        self.restarts.fill(None);
+        self.record_ram_errors(t_s);
+        self.apply_cylinder_forces(t_s);
+        self.record_sync();
+        let front = self.sequencer.front.sample(t_s + period_s);
+        let (l, step) = (self.snake_length_m(), self.cfg.advance.step_m);
+        let done = self.sequencer.cycles_done as f64 * step;
+        self.face
+            .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
+        self.face.step();
+        self.step += 1;
+        Ok(())
+    }
+}
