@@ -10,6 +10,7 @@ pub mod rerun_log;
 pub mod run;
 pub mod scaling;
 pub mod scene;
+pub mod statics;
 pub mod straightness;
 pub mod world;
 

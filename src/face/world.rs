@@ -126,6 +126,11 @@ pub struct FaceWorld {
     pub drive_frames: [DriveFrame; 2],
     /// Mass of one support, the sum of its URDF links' masses (its pan not included) [kg].
     pub support_mass_kg: f64,
+    /// Mass of one line pan, the sum of its URDF links' masses [kg].
+    pub pan_mass_kg: f64,
+    /// Load on each leg (left, right) at rest before the support is set, from the URDF's
+    /// masses and geometry (see [`super::statics`]) [N].
+    pub leg_static_load_n: [f64; 2],
     /// A body that was simulated has been frozen since the last step (see [`FaceWorld::step`]).
     frozen_since_step: bool,
 }
@@ -192,6 +197,9 @@ fn grip_joint(base: &RigidBody) -> GenericJoint {
         .build()
 }
 
+/// The legs' prismatic joints in the support's URDF (left, right).
+pub const LEG_JOINTS: [&str; 2] = ["leg_left", "leg_right"];
+
 /// The support links that keep their contacts (see [`build`]).
 pub const CONTACT_LINKS: [&str; 2] = ["base", "canopy"];
 
@@ -227,6 +235,8 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         supports,
         drive_frames,
         support_mass_kg: models.support.total_mass_kg(),
+        pan_mass_kg: models.pan.total_mass_kg(),
+        leg_static_load_n: super::statics::leg_static_loads_n(&models.support, LEG_JOINTS)?,
         frozen_since_step: false,
     })
 }
@@ -316,8 +326,8 @@ fn build_support(
         pan,
         ram: stroke(&inst, &world.impulse_joints, "ram", surl)?,
         legs: [
-            stroke(&inst, &world.impulse_joints, "leg_left", surl)?,
-            stroke(&inst, &world.impulse_joints, "leg_right", surl)?,
+            stroke(&inst, &world.impulse_joints, LEG_JOINTS[0], surl)?,
+            stroke(&inst, &world.impulse_joints, LEG_JOINTS[1], surl)?,
         ],
         names,
         y_m: y,
