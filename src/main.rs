@@ -44,6 +44,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Run(args)) => run_command(args),
         None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None)),
+        Some(Command::Compare { scenario, out }) => compare(scenario, &out),
         Some(Command::Paper { out }) => paper(&out),
         Some(Command::RigEmulator(args)) => rig_emulator(args),
         Some(Command::Rig(args)) => rig(args),
@@ -52,6 +53,16 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Bench { what }) => bench(what),
         Some(Command::Study { what }) => study(what),
     }
+}
+
+/// `facetwin compare`.
+fn compare(scenario: Option<PathBuf>, out: &std::path::Path) -> Result<()> {
+    let scenario = scenario.unwrap_or_else(app::default_face_scenario);
+    let (pi, roc) = app::run::compare_face(&scenario, out)
+        .with_context(|| format!("comparing PI and ROC on {}", scenario.display()))?;
+    print!("{}", facetwin::face::report::comparison(&pi, &roc));
+    println!("outputs: {}/pi, {}/roc", out.display(), out.display());
+    Ok(())
 }
 
 /// `facetwin run`.

@@ -69,6 +69,22 @@ pub fn run_face_scenario(
     Ok(sim.metrics())
 }
 
+/// `facetwin compare <face> --out DIR`: the face under PI and under ROC, same scenario and
+/// seed, one run per thread, into `DIR/pi` and `DIR/roc` (as [`run_face_scenario`], without
+/// a rerun log); returns (PI, ROC) for [`crate::face::report::comparison`].
+pub fn compare_face(scenario: &Path, out: &Path) -> Result<(FaceMetrics, FaceMetrics), AppError> {
+    let run = |kind: ControllerKind| {
+        run_face_scenario(scenario, &out.join(kind.as_str()), Some(kind), None)
+    };
+    let (pi, roc) = std::thread::scope(|s| {
+        let pi = s.spawn(|| run(ControllerKind::Pi));
+        let roc = run(ControllerKind::Roc);
+        (pi.join(), roc)
+    });
+    let pi = pi.map_err(|_| AppError::Stopped("the PI run of the comparison failed".into()))??;
+    Ok((pi, roc?))
+}
+
 /// `facetwin run <scenario> --out DIR [--save FILE | --connect [ADDR]]`: simulate on the
 /// standalone plant, write `DIR/timeseries.csv` and `DIR/metrics.json`, and log the run to
 /// `log` when given (see [`recording_log::log_recording`]).

@@ -45,6 +45,15 @@ pub(crate) enum Command {
     /// Run a scenario: a face scenario through the twin (default: the shipped 30-support face),
     /// a cylinder scenario on the standalone plant. Writes CSV and metrics.json into --out.
     Run(RunArgs),
+    /// Run a face under PI and under ROC (same scenario and seed) and print their control
+    /// figures side by side with the ratios; each run's outputs go to --out/pi and --out/roc.
+    Compare {
+        /// Face scenario (TOML); default assets/scenarios/face-30.toml.
+        scenario: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
+    },
     /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
     Paper {
         /// Output folder.

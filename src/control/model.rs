@@ -41,12 +41,20 @@ pub struct ModelTerms {
 pub struct NominalModel {
     /// Parameters (may differ from the plant's: valve-gain mismatch, etc.).
     pub params: CylinderParams,
+    /// The Coulomb load F_c the rod is believed to drag [N] (≥ 0; 0: none, the paper's
+    /// model): F_ext = F_c·tanh(ẏ/v_c) opposes the motion (see [`COULOMB_VELOCITY_M_S`]).
+    pub coulomb_load_n: f64,
 }
+
+/// The velocity over which the model's Coulomb load turns from one direction to the other,
+/// v_c [m/s]: well below a move's speed (0.1–0.2 m/s on the face), above the differentiator's
+/// velocity noise.
+pub const COULOMB_VELOCITY_M_S: f64 = 0.01;
 
 impl NominalModel {
     /// The model with its constant factors worked out once, for evaluation every sample.
     pub fn prepare(&self) -> PreparedModel {
-        PreparedModel::new(self.params)
+        PreparedModel::new(self.params).with_coulomb_load(self.coulomb_load_n)
     }
 
     /// Inferred chamber pressures (P1, P2) [Pa] for the velocity `v_m_s`, the acceleration
@@ -129,6 +137,8 @@ pub struct PreparedModel {
     f3: f64,
     /// The orifice law's laminar region.
     laminar: LaminarRegion,
+    /// F_c [N].
+    coulomb_load_n: f64,
 }
 
 impl PreparedModel {
@@ -148,14 +158,26 @@ impl PreparedModel {
             leak_beta_m: beta_m * p.leakage_m3_per_s_pa,
             f3: -p.viscous_damping_n_s_per_m / p.mass_kg,
             laminar: p.laminar_region(),
+            coulomb_load_n: 0.0,
         }
     }
 
-    /// F̂ = m·ÿ + b·ẏ [N] for velocity `v_m_s` and acceleration `a_m_s2`.
+    /// The same with the Coulomb load F_c = `coulomb_load_n` [N].
+    pub fn with_coulomb_load(mut self, coulomb_load_n: f64) -> Self {
+        self.coulomb_load_n = coulomb_load_n;
+        self
+    }
+
+    /// F̂ = m·ÿ + b·ẏ + F_c·tanh(ẏ/v_c) [N] for velocity `v_m_s` and acceleration `a_m_s2`.
     #[inline]
     pub fn hydraulic_force_n(&self, v_m_s: f64, a_m_s2: f64) -> f64 {
         let p = &self.params;
-        p.mass_kg * a_m_s2 + p.viscous_damping_n_s_per_m * v_m_s
+        let load = if self.coulomb_load_n > 0.0 {
+            self.coulomb_load_n * (v_m_s / COULOMB_VELOCITY_M_S).tanh()
+        } else {
+            0.0
+        };
+        p.mass_kg * a_m_s2 + p.viscous_damping_n_s_per_m * v_m_s + load
     }
 
     /// (P1, P2) [Pa] that deliver the hydraulic force `force_n` [N] with the flow match of the
@@ -235,5 +257,41 @@ impl PreparedModel {
     ) -> f64 {
         let t = self.terms(y, v, a, command_v >= 0.0);
         jerk - (t.f1 * command_v + t.f2 * v + t.f3 * a + t.h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rod retracting steadily against a Coulomb load F_c: the inferred pressures carry it,
+    /// A1·P1 − A2·P2 = b·v + F_c·tanh(v/v_c) (< 0), and the rod side's metering drop shrinks, so
+    /// f_1 of a retracting command falls below the load-free model's.
+    #[test]
+    fn a_coulomb_load_is_carried_by_the_inferred_pressures() {
+        let p = CylinderParams::simulation();
+        let free = NominalModel {
+            params: p,
+            coulomb_load_n: 0.0,
+        };
+        let loaded = NominalModel {
+            params: p,
+            coulomb_load_n: 35_000.0,
+        };
+        let v = -0.15;
+        let (p1, p2) = loaded.inferred_pressures_pa(v, 0.0, false);
+        let force = p.piston_area_m2 * p1 - p.annulus_area_m2 * p2;
+        let expect = p.viscous_damping_n_s_per_m * v + 35_000.0 * (v / COULOMB_VELOCITY_M_S).tanh();
+        assert!(
+            (force - expect).abs() < 1e-6 * 35_000.0,
+            "{force} vs {expect}"
+        );
+        assert!(force < -34_000.0);
+        let f1_free = free.terms(0.3, v, 0.0, false).f1;
+        let f1_loaded = loaded.terms(0.3, v, 0.0, false).f1;
+        assert!(f1_loaded < f1_free, "{f1_loaded} vs {f1_free}");
+        // at rest the load is undecided: no force
+        let (p1, p2) = loaded.inferred_pressures_pa(0.0, 0.0, false);
+        assert!((p.piston_area_m2 * p1 - p.annulus_area_m2 * p2).abs() < 1e-6);
     }
 }

@@ -26,16 +26,38 @@ pub fn summary(m: &FaceMetrics) -> String {
         m.mean_base_travel_mm
     );
     for c in &m.cycles {
-        let worst = c
-            .pulls
-            .iter()
-            .fold(0.0f64, |a, p| a.max(p.max_abs_error_mm));
-        let mean_rms =
-            c.pulls.iter().map(|p| p.rms_error_mm).sum::<f64>() / c.pulls.len().max(1) as f64;
+        let pull = PhaseFigures::of(c.pulls.iter().map(|p| (p.max_abs_error_mm, p.rms_error_mm)));
+        let push = PhaseFigures::of(
+            c.pushes
+                .iter()
+                .map(|p| (p.max_abs_error_mm, p.rms_error_mm)),
+        );
+        let corr = PhaseFigures::of(
+            c.corrections
+                .iter()
+                .map(|p| (p.max_abs_error_mm, p.rms_error_mm)),
+        );
         let _ = writeln!(
             s,
             "cycle {} (ended {:.1} s): pull tracking max {:.2} mm, mean rms {:.2} mm; sync max {:.2} mm, mean {:.2} mm",
-            c.cycle, c.end_s, worst, mean_rms, c.sync_max_abs_mm, c.sync_mean_abs_mm
+            c.cycle, c.end_s, pull.max_mm, pull.mean_rms_mm, c.sync_max_abs_mm, c.sync_mean_abs_mm
+        );
+        let _ = writeln!(
+            s,
+            "  control [mm]         tracking max / mean rms    sync max / mean\n  pull ({:>3} rams)      {:>8.2} / {:<8.2}         {:>6.2} / {:<6.2}\n  push ({:>3} rams)      {:>8.2} / {:<8.2}         {:>6.2} / {:<6.2}\n  corrections ({:>3})    {:>8.2} / {:<8.2}",
+            pull.moves,
+            pull.max_mm,
+            pull.mean_rms_mm,
+            c.sync_max_abs_mm,
+            c.sync_mean_abs_mm,
+            push.moves,
+            push.max_mm,
+            push.mean_rms_mm,
+            c.push_sync_max_abs_mm,
+            c.push_sync_mean_abs_mm,
+            corr.moves,
+            corr.max_mm,
+            corr.mean_rms_mm,
         );
         let _ = writeln!(
             s,
@@ -52,6 +74,150 @@ pub fn summary(m: &FaceMetrics) -> String {
     }
     for e in &m.events {
         let _ = writeln!(s, "event: {e}");
+    }
+    s
+}
+
+/// One phase's tracking over the rams that made it: the worst max |e| and the mean of the
+/// rams' RMS e [mm].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PhaseFigures {
+    /// Rams that made the move.
+    pub moves: usize,
+    /// Largest max |e| [mm].
+    pub max_mm: f64,
+    /// Mean of the rams' RMS e [mm].
+    pub mean_rms_mm: f64,
+}
+
+impl PhaseFigures {
+    /// From each ram's (max |e|, RMS e) [mm].
+    pub fn of(rams: impl Iterator<Item = (f64, f64)>) -> Self {
+        let (mut moves, mut max_mm, mut sum_rms) = (0, 0.0f64, 0.0);
+        for (max, rms) in rams {
+            moves += 1;
+            max_mm = max_mm.max(max);
+            sum_rms += rms;
+        }
+        Self {
+            moves,
+            max_mm,
+            mean_rms_mm: if moves > 0 {
+                sum_rms / moves as f64
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// A face run's control figures over all its cycles (what `facetwin compare` sets side by
+/// side): the worst and the mean tracking of each phase, its synchronisation, and the last
+/// cycle's straightness [mm].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlFigures {
+    /// Main pulls.
+    pub pull: PhaseFigures,
+    /// Largest / mean |e_i − e_j| of supports pulled together [mm].
+    pub pull_sync_mm: (f64, f64),
+    /// Main pushes.
+    pub push: PhaseFigures,
+    /// Largest / mean |e_i − e_j| of pans pushed together [mm].
+    pub push_sync_mm: (f64, f64),
+    /// Correction moves.
+    pub corrections: PhaseFigures,
+    /// Conveyor's least-squares straightness, max [mm], after the last cycle.
+    pub conveyor_lsq_max_mm: f64,
+    /// Supports' least-squares straightness, max [mm], after the last cycle.
+    pub supports_lsq_max_mm: f64,
+}
+
+impl ControlFigures {
+    /// The figures of `m`.
+    pub fn of(m: &FaceMetrics) -> Self {
+        let cycles = m.cycles.len().max(1) as f64;
+        let sync = |f: fn(&crate::face::CycleMetrics) -> (f64, f64)| {
+            let (mut max, mut sum) = (0.0f64, 0.0);
+            for c in &m.cycles {
+                let (a, b) = f(c);
+                max = max.max(a);
+                sum += b;
+            }
+            (max, sum / cycles)
+        };
+        let last = m.cycles.last();
+        Self {
+            pull: PhaseFigures::of(
+                m.cycles
+                    .iter()
+                    .flat_map(|c| c.pulls.iter().map(|p| (p.max_abs_error_mm, p.rms_error_mm))),
+            ),
+            pull_sync_mm: sync(|c| (c.sync_max_abs_mm, c.sync_mean_abs_mm)),
+            push: PhaseFigures::of(m.cycles.iter().flat_map(|c| {
+                c.pushes
+                    .iter()
+                    .map(|p| (p.max_abs_error_mm, p.rms_error_mm))
+            })),
+            push_sync_mm: sync(|c| (c.push_sync_max_abs_mm, c.push_sync_mean_abs_mm)),
+            corrections: PhaseFigures::of(m.cycles.iter().flat_map(|c| {
+                c.corrections
+                    .iter()
+                    .map(|p| (p.max_abs_error_mm, p.rms_error_mm))
+            })),
+            conveyor_lsq_max_mm: last.map_or(0.0, |c| c.conveyor.lsq_max_mm),
+            supports_lsq_max_mm: last.map_or(0.0, |c| c.supports.lsq_max_mm),
+        }
+    }
+}
+
+/// The table of `facetwin compare`: PI against ROC on the same face and seed, and how many
+/// times smaller the ROC's figure is (PI / ROC).
+pub fn comparison(pi: &FaceMetrics, roc: &FaceMetrics) -> String {
+    let (p, r) = (ControlFigures::of(pi), ControlFigures::of(roc));
+    let rows = [
+        ("pull tracking max", p.pull.max_mm, r.pull.max_mm),
+        ("pull mean RMS", p.pull.mean_rms_mm, r.pull.mean_rms_mm),
+        ("pull sync max", p.pull_sync_mm.0, r.pull_sync_mm.0),
+        ("pull sync mean", p.pull_sync_mm.1, r.pull_sync_mm.1),
+        ("push tracking max", p.push.max_mm, r.push.max_mm),
+        ("push mean RMS", p.push.mean_rms_mm, r.push.mean_rms_mm),
+        ("push sync max", p.push_sync_mm.0, r.push_sync_mm.0),
+        (
+            "correction tracking max",
+            p.corrections.max_mm,
+            r.corrections.max_mm,
+        ),
+        (
+            "conveyor LSQ max",
+            p.conveyor_lsq_max_mm,
+            r.conveyor_lsq_max_mm,
+        ),
+        (
+            "supports LSQ max",
+            p.supports_lsq_max_mm,
+            r.supports_lsq_max_mm,
+        ),
+    ];
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} ({} supports, seed as in the scenario): PI against ROC",
+        roc.scenario, roc.supports
+    );
+    let _ = writeln!(s, "| figure [mm] | PI | ROC | PI / ROC |");
+    let _ = writeln!(s, "|---|---:|---:|---:|");
+    for (name, a, b) in rows {
+        let ratio = if b > 0.0 {
+            format!("{:.1}×", a / b)
+        } else {
+            "—".into()
+        };
+        let _ = writeln!(s, "| {name} | {a:.2} | {b:.2} | {ratio} |");
+    }
+    for (m, label) in [(pi, "PI"), (roc, "ROC")] {
+        if !m.stable {
+            let _ = writeln!(s, "{label}: NOT finished / unstable");
+        }
     }
     s
 }

@@ -287,6 +287,9 @@ pub struct RocSection {
     pub model_valve_gain_scale: f64,
     /// The valve lag the controller assumes [s] (defaults to the plant's).
     pub model_valve_time_constant_s: Option<f64>,
+    /// The Coulomb load the controller's model assumes [N] (0 = none).
+    #[serde(default)]
+    pub model_coulomb_load_n: f64,
     /// Differentiator.
     #[serde(default)]
     pub hod: HodSection,
@@ -320,6 +323,7 @@ impl Default for RocSection {
             delay_compensation: false,
             model_valve_gain_scale: 1.0,
             model_valve_time_constant_s: None,
+            model_coulomb_load_n: 0.0,
             hod: HodSection::default(),
             nnc: NncSection::default(),
         }

@@ -236,7 +236,10 @@ impl Scenario {
                 weight_limit: r.nnc.weight_limit,
             },
             nnc_inputs,
-            model: NominalModel { params: model },
+            model: NominalModel {
+                params: model,
+                coulomb_load_n: r.model_coulomb_load_n,
+            },
             command_limit_v: self.command_limit_v,
             sample_period_s: self.control_period_s,
             sync: self.sync,
@@ -266,6 +269,25 @@ impl Scenario {
         match kind {
             ControllerKind::Pi => Box::new(PiController::new(self.pi_config())),
             ControllerKind::Roc => Box::new(RocController::new(self.roc_config())),
+        }
+    }
+
+    /// One controller of `kind` with this scenario's settings, a ROC's model assuming the
+    /// moved mass `mass_kg` [kg] and the Coulomb load `coulomb_load_n` [N] (PI has no model).
+    pub fn build_controller_for_load(
+        &self,
+        kind: ControllerKind,
+        mass_kg: f64,
+        coulomb_load_n: f64,
+    ) -> Box<dyn Controller> {
+        match kind {
+            ControllerKind::Pi => Box::new(PiController::new(self.pi_config())),
+            ControllerKind::Roc => {
+                let mut cfg = self.roc_config();
+                cfg.model.params.mass_kg = mass_kg;
+                cfg.model.coulomb_load_n = coulomb_load_n;
+                Box::new(RocController::new(cfg))
+            }
         }
     }
 }

@@ -341,6 +341,12 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
             MAX_VALVE_TIME_CONSTANT_S,
         )?;
     }
+    c.range(
+        "controller.roc.model_coulomb_load_n",
+        r.model_coulomb_load_n,
+        0.0,
+        1e7,
+    )?;
     validate_hod(c, &r.hod)?;
     validate_nnc(c, &r.nnc)
 }

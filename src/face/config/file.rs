@@ -273,6 +273,18 @@ pub(super) struct AdvanceSection {
     #[serde(default)]
     pub(super) first_support: usize,
     pub(super) last_support: Option<usize>,
+    #[serde(default)]
+    pub(super) preload_fraction: f64,
+    #[serde(default)]
+    pub(super) pull_model_load: bool,
+    #[serde(default)]
+    pub(super) push_model_pan_mass: bool,
+    #[serde(default = "default_preload_command")]
+    pub(super) preload_command_v: f64,
+}
+
+fn default_preload_command() -> f64 {
+    2.0
 }
 
 fn default_step() -> f64 {
@@ -318,6 +330,10 @@ impl Default for AdvanceSection {
             cycles: 1,
             first_support: 0,
             last_support: None,
+            preload_fraction: 0.0,
+            pull_model_load: false,
+            push_model_pan_mass: false,
+            preload_command_v: default_preload_command(),
         }
     }
 }

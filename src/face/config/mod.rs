@@ -90,6 +90,20 @@ pub struct AdvanceConfig {
     pub first_support: usize,
     /// Last support that advances (inclusive).
     pub last_support: usize,
+    /// Pre-load of a pull (0 = none, at most 1): while a support's legs are lowered its ram
+    /// builds the pull force A2·P2 − A1·P1 up to this fraction of the floor's mean static
+    /// friction on the support's weight, μ_mean·m·g, on its measured chamber pressures, so
+    /// that the pull's reference starts with the oil column already compressed to (nearly)
+    /// the breakaway force (see [`crate::face::run`]'s pre-load).
+    pub preload_fraction: f64,
+    /// Largest valve command of the pre-load [V] (its force loop's authority).
+    pub preload_command_v: f64,
+    /// Whether the ROC's model of a pull assumes the floor's mean friction on the support's
+    /// weight as its Coulomb load (else `[controller.roc] model_coulomb_load_n`, as a push).
+    pub pull_model_load: bool,
+    /// Whether the ROC's model of a push assumes the pan's URDF mass as the moved mass (else
+    /// the ram's `mass_kg`, that of the support it pulls).
+    pub push_model_pan_mass: bool,
 }
 
 /// Per-support disturbance force on the rams (see `[disturbance]` in the schema).

@@ -218,6 +218,10 @@ fn advance(
         cycles: a.cycles,
         first_support: a.first_support,
         last_support,
+        preload_fraction: c.range("advance.preload_fraction", a.preload_fraction, 0.0, 1.0)?,
+        pull_model_load: a.pull_model_load,
+        push_model_pan_mass: a.push_model_pan_mass,
+        preload_command_v: c.within("advance.preload_command_v", a.preload_command_v, 0.0, 10.0)?,
     })
 }
 

@@ -65,8 +65,12 @@ impl FaceSim {
             let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
             let e = q_m - r_now.position_m;
             self.ram_error_m[i] = e;
-            if self.cycles[i].phase == Phase::Pulling {
-                self.pull_stats[i].add(e);
+            let c = &self.cycles[i];
+            match c.phase {
+                _ if c.corrections > 0 => self.correction_stats[i].add(e),
+                Phase::Pulling => self.pull_stats[i].tracking.add(e),
+                Phase::Pushing => self.push_stats[i].add(e),
+                _ => {}
             }
         }
     }
@@ -107,13 +111,20 @@ impl FaceSim {
         }
     }
 
-    /// The synchronisation of the pulling groups: |e_i − e_(i−1)| of adjacent pulling supports.
+    /// The synchronisation of the supports moved together: |e_i − e_(i−1)| of adjacent
+    /// supports both in their main pull, or both in their main push (a correction move is
+    /// one support's own).
     pub(super) fn record_sync(&mut self) {
         for i in 1..self.cfg.supports {
-            if self.cycles[i].phase == Phase::Pulling && self.cycles[i - 1].phase == Phase::Pulling
-            {
-                self.sync
-                    .add((self.ram_error_m[i] - self.ram_error_m[i - 1]).abs());
+            let (a, b) = (&self.cycles[i], &self.cycles[i - 1]);
+            if a.phase != b.phase || a.corrections > 0 || b.corrections > 0 {
+                continue;
+            }
+            let d = (self.ram_error_m[i] - self.ram_error_m[i - 1]).abs();
+            match a.phase {
+                Phase::Pulling => self.sync.add(d),
+                Phase::Pushing => self.push_sync.add(d),
+                _ => {}
             }
         }
     }

@@ -99,7 +99,9 @@ impl FaceSim {
     }
 
     /// A correction move of the ram by `stroke_m` [m], at the pull's speed or in the shortest
-    /// correction time.
+    /// correction time, under the pull's model (see [`FaceSim::pull_model`]) also where it
+    /// moves a set support's pan: the pan's 1.5 t made those short moves ring (a 57 mm and a
+    /// 220 mm error measured on the shipped face and on a 4-support one).
     fn correct(&mut self, i: usize, stroke_m: f64, t_s: f64) {
         let adv = &self.cfg.advance;
         let dur = (adv.pull_duration_s * stroke_m.abs() / adv.step_m)

@@ -32,6 +32,7 @@ impl FaceSim {
         let mut group = std::mem::take(&mut self.control);
         let mut readings = std::mem::take(&mut self.readings);
         let stepped = self.read(t_s, &mut readings).and_then(|()| {
+            self.build_move_controllers(&mut controllers);
             crate::sim::control(
                 &mut group,
                 &mut controllers,
@@ -50,6 +51,21 @@ impl FaceSim {
         self.controllers = controllers;
         self.control = group;
         self.readings = readings;
+    }
+
+    /// A ram that starts a move gets a new controller of its kind whose model assumes what
+    /// the move moves (see [`FaceSim::pull_model`], [`FaceSim::push_model`]); the loop then
+    /// resets it to the ram's stroke, as it would any restarted controller.
+    fn build_move_controllers(&mut self, controllers: &mut [Box<dyn crate::control::Controller>]) {
+        for (i, c) in controllers.iter_mut().enumerate() {
+            if let Some(m) = self.move_models.get_mut(i).and_then(Option::take) {
+                *c = self.cfg.rams.build_controller_for_load(
+                    self.controller_kinds[i],
+                    m.mass_kg,
+                    m.coulomb_load_n,
+                );
+            }
+        }
     }
 
     /// The number of the face's cylinders: rams and legs.

@@ -1,7 +1,9 @@
-//! Face metrics (the **record** phase): each pull's tracking error e = q − r [mm] and base
-//! travel [mm], the synchronisation |e_i − e_j| [mm] of adjacent pulling supports as the steps
-//! go, the conveyor's and the supports' straightness [mm] at the end of each cycle, and the
-//! observer's view of a support.
+//! Face metrics (the **record** phase): the rams' tracking error e = q − r [mm] in each
+//! support's main pull (with its base travel [mm]), in its main push, and in the alignment's
+//! correction moves, reported apart; the synchronisation |e_i − e_j| [mm] of adjacent supports
+//! in the same main move (pulling together, or pushing together) as the steps go; the
+//! conveyor's and the supports' straightness [mm] at the end of each cycle; and the observer's
+//! view of a support.
 
 use super::FaceSim;
 use crate::face::cycle::{Phase, Sequencer};
@@ -26,6 +28,19 @@ pub struct MoveMetrics {
     pub corrections: usize,
 }
 
+/// Tracking of one ram's moves of one kind (its main push, or its correction moves).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct TrackingMetrics {
+    /// Support index.
+    pub support: usize,
+    /// Max |e| [mm].
+    pub max_abs_error_mm: f64,
+    /// Mean |e| [mm].
+    pub mean_abs_error_mm: f64,
+    /// RMS e [mm].
+    pub rms_error_mm: f64,
+}
+
 /// Metrics of one cycle (one pass of the shearer).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CycleMetrics {
@@ -35,10 +50,18 @@ pub struct CycleMetrics {
     pub end_s: f64,
     /// Pull tracking of every support that advanced.
     pub pulls: Vec<MoveMetrics>,
-    /// Max |e_i − e_j| between adjacent supports of a group during their pull [mm].
+    /// Max |e_i − e_j| between adjacent supports of a group during their main pull [mm].
     pub sync_max_abs_mm: f64,
     /// Mean |e_i − e_j| [mm].
     pub sync_mean_abs_mm: f64,
+    /// Push tracking of every pan pushed (its main push, the snake's reference).
+    pub pushes: Vec<TrackingMetrics>,
+    /// Max |e_i − e_j| between adjacent pans pushed at the same time in their main push [mm].
+    pub push_sync_max_abs_mm: f64,
+    /// Mean |e_i − e_j| [mm].
+    pub push_sync_mean_abs_mm: f64,
+    /// Tracking of every support's alignment correction moves, pulls and pushes together.
+    pub corrections: Vec<TrackingMetrics>,
     /// Conveyor line (pan centres).
     pub conveyor: Straightness,
     /// Support line (base centres).
@@ -95,8 +118,9 @@ pub struct SupportSample {
     pub pan_x_m: f64,
 }
 
+/// max |e|, Σ|e| and Σe² of one ram's tracking error over the steps of its moves [m].
 #[derive(Debug, Clone, Copy, Default)]
-pub(super) struct PullAccumulator {
+pub(super) struct TrackingAccumulator {
     /// Largest |e| [m].
     max: f64,
     /// Σ|e| [m].
@@ -105,6 +129,39 @@ pub(super) struct PullAccumulator {
     sum_sq: f64,
     /// Steps summed.
     n: u64,
+}
+
+impl TrackingAccumulator {
+    /// One step's tracking error e [m].
+    pub(super) fn add(&mut self, e_m: f64) {
+        self.max = self.max.max(e_m.abs());
+        self.sum_abs += e_m.abs();
+        self.sum_sq += e_m * e_m;
+        self.n += 1;
+    }
+
+    /// Whether any step was summed.
+    pub(super) fn any(&self) -> bool {
+        self.n > 0
+    }
+
+    /// The metrics of support `support` [mm].
+    fn metrics(&self, support: usize) -> TrackingMetrics {
+        let n = self.n.max(1) as f64;
+        TrackingMetrics {
+            support,
+            max_abs_error_mm: self.max * 1e3,
+            mean_abs_error_mm: self.sum_abs / n * 1e3,
+            rms_error_mm: (self.sum_sq / n).sqrt() * 1e3,
+        }
+    }
+}
+
+/// One support's main pull: its tracking and its base's travel.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PullAccumulator {
+    /// Tracking error over the main pull.
+    pub(super) tracking: TrackingAccumulator,
     /// Base x at the start of the pull [m].
     pub(super) base_x0: f64,
     /// Base travel over the pull [m].
@@ -123,17 +180,10 @@ impl PullAccumulator {
             ..Self::default()
         }
     }
-
-    /// One step's tracking error e [m].
-    pub(super) fn add(&mut self, e_m: f64) {
-        self.max = self.max.max(e_m.abs());
-        self.sum_abs += e_m.abs();
-        self.sum_sq += e_m * e_m;
-        self.n += 1;
-    }
 }
 
-/// The synchronisation error |e_i − e_j| of adjacent pulling supports over one cycle [m].
+/// The synchronisation error |e_i − e_j| of adjacent supports in the same move over one
+/// cycle [m].
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct SyncStats {
     /// Largest |e_i − e_j| [m].
@@ -175,21 +225,38 @@ impl FaceSim {
             .iter()
             .enumerate()
             .filter(|(_, p)| p.finished)
-            .map(|(i, p)| MoveMetrics {
-                support: i,
-                max_abs_error_mm: p.max * 1e3,
-                mean_abs_error_mm: p.sum_abs / p.n.max(1) as f64 * 1e3,
-                rms_error_mm: (p.sum_sq / p.n.max(1) as f64).sqrt() * 1e3,
-                base_travel_mm: p.travel * 1e3,
-                corrections: p.corrections,
+            .map(|(i, p)| {
+                let t = p.tracking.metrics(i);
+                MoveMetrics {
+                    support: i,
+                    max_abs_error_mm: t.max_abs_error_mm,
+                    mean_abs_error_mm: t.mean_abs_error_mm,
+                    rms_error_mm: t.rms_error_mm,
+                    base_travel_mm: p.travel * 1e3,
+                    corrections: p.corrections,
+                }
             })
             .collect();
+        let of_each = |stats: &[TrackingAccumulator]| -> Vec<TrackingMetrics> {
+            stats
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| a.any())
+                .map(|(i, a)| a.metrics(i))
+                .collect()
+        };
+        let pushes = of_each(&self.push_stats);
+        let corrections = of_each(&self.correction_stats);
         self.cycle_metrics.push(CycleMetrics {
             cycle: self.sequencer.cycles_done + 1,
             end_s: t_s,
             pulls,
             sync_max_abs_mm: self.sync.max_abs_mm(),
             sync_mean_abs_mm: self.sync.mean_abs_mm(),
+            pushes,
+            push_sync_max_abs_mm: self.push_sync.max_abs_mm(),
+            push_sync_mean_abs_mm: self.push_sync.mean_abs_mm(),
+            corrections,
             conveyor: straightness(&pans),
             supports: straightness(&bases),
             support_offsets_mm: lsq_offsets_m(&bases).iter().map(|x| x * 1e3).collect(),
@@ -197,6 +264,9 @@ impl FaceSim {
         });
         self.sequencer.cycles_done += 1;
         self.sync = SyncStats::default();
+        self.push_sync = SyncStats::default();
+        self.push_stats.fill(TrackingAccumulator::default());
+        self.correction_stats.fill(TrackingAccumulator::default());
         for (c, p) in self.cycles.iter_mut().zip(self.pull_stats.iter_mut()) {
             c.advanced_this_cycle = false;
             c.pushed_this_cycle = false;

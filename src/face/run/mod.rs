@@ -37,7 +37,7 @@ use rand::SeedableRng;
 pub use actuation::draw_disturbance;
 pub use grip::draw_friction;
 pub use metrics::{CycleMetrics, FaceMetrics, MoveMetrics, SupportSample};
-use metrics::{PullAccumulator, SyncStats};
+use metrics::{PullAccumulator, SyncStats, TrackingAccumulator};
 use modes::Mode;
 
 /// Time a ram is held after its reference ends before the next phase [s].
@@ -86,6 +86,8 @@ pub struct FaceSim {
     readings: Readings,
     /// A ram whose move starts this step, from its stroke [m] (its controller is reset to it).
     restarts: Vec<Option<f64>>,
+    /// Each ram that starts a move this step: the load its new controller's model assumes.
+    move_models: Vec<Option<MoveModel>>,
     /// Each support's leg valve commands [V].
     leg_command_v: Vec<[f64; 2]>,
     /// The commands of the last write, one per cylinder [V].
@@ -97,6 +99,11 @@ pub struct FaceSim {
     pull_stats: Vec<PullAccumulator>,
     cycle_metrics: Vec<CycleMetrics>,
     sync: SyncStats,
+    /// Each support's main push.
+    push_stats: Vec<TrackingAccumulator>,
+    /// Each support's correction moves.
+    correction_stats: Vec<TrackingAccumulator>,
+    push_sync: SyncStats,
     events: Vec<String>,
     done: bool,
     gripped: Vec<bool>,
@@ -115,19 +122,25 @@ pub struct FaceSim {
     survey_rng: StdRng,
 }
 
+/// What the ROC's nominal model of one ram move assumes it moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct MoveModel {
+    /// The moved mass m [kg].
+    pub(super) mass_kg: f64,
+    /// The Coulomb load F_c [N].
+    pub(super) coulomb_load_n: f64,
+}
+
 impl FaceSim {
     /// Build the face of `cfg`.
     pub fn new(cfg: FaceScenario) -> Result<Self, TwinError> {
         let friction = draw_friction(&cfg);
         let mut face = build(&cfg, &friction)?;
         let n = cfg.supports;
-        let leg_weight_n = 4_000.0 * 9.81 / 2.0;
         let legs = (0..n)
             .map(|_| {
-                [
-                    CylinderForceElement::new(cfg.legs.params, leg_weight_n),
-                    CylinderForceElement::new(cfg.legs.params, leg_weight_n),
-                ]
+                face.leg_static_load_n
+                    .map(|load_n| CylinderForceElement::new(cfg.legs.params, load_n))
             })
             .collect();
         let rams = (0..n)
@@ -165,6 +178,7 @@ impl FaceSim {
             control: ControlGroup::new(3 * n),
             readings: Readings::new(3 * n),
             restarts: vec![None; n],
+            move_models: vec![None; n],
             leg_command_v: vec![[0.0; 2]; n],
             written_v: vec![0.0; 3 * n],
             modes: vec![Mode::Frozen; n],
@@ -173,6 +187,9 @@ impl FaceSim {
             pull_stats: vec![PullAccumulator::default(); n],
             cycle_metrics: Vec::new(),
             sync: SyncStats::default(),
+            push_stats: vec![TrackingAccumulator::default(); n],
+            correction_stats: vec![TrackingAccumulator::default(); n],
+            push_sync: SyncStats::default(),
             events: Vec::new(),
             done: false,
             gripped: vec![false; n],

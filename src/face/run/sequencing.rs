@@ -4,11 +4,14 @@
 //! position control (the face's [`Demands`]).
 
 use super::modes::Mode;
-use super::{FaceSim, PullAccumulator, RamDriver, LEG_TIMEOUT_S, MOVE_SETTLE_S};
+use super::{FaceSim, MoveModel, PullAccumulator, RamDriver, LEG_TIMEOUT_S, MOVE_SETTLE_S};
 use crate::control::Demands;
 use crate::face::cycle::{ram_move, snake_reference, Phase};
 use crate::face::world::{StrokeState, PITCH_M};
 use crate::reference::ReferenceSample;
+
+/// The first move number of the correction moves ([`Demands::move_of`]), above every phase's.
+const CORRECTION_MOVES: u32 = 1 << 16;
 
 /// The face's demands on its cylinders (rams 0..n, then the legs: support i's leg k is
 /// cylinder n + 2i + k): the sequencer's reference of each ram under position control
@@ -38,8 +41,16 @@ impl Demands for FaceSim {
         }
     }
 
+    /// The supports in their main pull move together, and so do the pans in their main push;
+    /// a correction move is the support's own.
     fn move_of(&self, i: usize) -> u32 {
-        self.cycles.get(i).map_or(0, |c| c.phase as u32)
+        self.cycles.get(i).map_or(0, |c| {
+            if c.corrections > 0 {
+                CORRECTION_MOVES + i as u32
+            } else {
+                c.phase as u32
+            }
+        })
     }
 
     fn restart_m(&self, i: usize) -> Option<f64> {
@@ -48,11 +59,69 @@ impl Demands for FaceSim {
 
     fn valve_v(&self, i: usize) -> Option<f64> {
         let n = self.cfg.supports;
-        (i >= n).then(|| self.leg_valve_v((i - n) / 2, (i - n) % 2))
+        if i < n {
+            self.preload_valve_v(i)
+        } else {
+            Some(self.leg_valve_v((i - n) / 2, (i - n) % 2))
+        }
     }
 }
 
 impl FaceSim {
+    /// The pre-load of support `i`'s ram while its legs are lowered, before its pull (see
+    /// [`crate::face::config::AdvanceConfig::preload_fraction`]): a proportional loop on the
+    /// pull force F = A2·P2 − A1·P1 [N] from the ram's chamber pressures,
+    ///
+    ///   u = −u_max·clamp((F* − F)/(0.1·F*), −1, 1),  F* = fraction·μ_mean·m·g,
+    ///
+    /// u_max = `preload_command_v` [V] (u < 0 retracts, filling the rod side). `None` when
+    /// no pre-load is asked for (or the support is not lowering under the face's sequence).
+    fn preload_valve_v(&self, i: usize) -> Option<f64> {
+        let adv = &self.cfg.advance;
+        let lowering = self.cycles[i].phase == Phase::Lowering
+            && self.modes[i] == Mode::Full
+            && self.drivers[i] == RamDriver::Face;
+        if adv.preload_fraction <= 0.0 || !lowering {
+            return None;
+        }
+        let target_n = adv.preload_fraction * self.cfg.friction_mean * self.support_weight_n;
+        let p = &self.rams[i].params;
+        let pr = &self.rams[i].pressures;
+        let pull_n = p.annulus_area_m2 * pr.rod_pa - p.piston_area_m2 * pr.cap_pa;
+        let band_n = 0.1 * target_n;
+        Some(-adv.preload_command_v * ((target_n - pull_n) / band_n).clamp(-1.0, 1.0))
+    }
+
+    /// What the ROC's model of a pull (or a correction move) assumes: the ram's mass
+    /// setting, and with [`crate::face::config::AdvanceConfig::pull_model_load`] the floor's
+    /// mean friction on the support's weight μ_mean·m·g as its Coulomb load (the lowered
+    /// support's legs carry no roof load), else `[controller.roc] model_coulomb_load_n`.
+    pub(super) fn pull_model(&self) -> MoveModel {
+        MoveModel {
+            mass_kg: self.cfg.rams.plant.mass_kg,
+            coulomb_load_n: if self.cfg.advance.pull_model_load {
+                self.cfg.friction_mean * self.support_weight_n
+            } else {
+                self.cfg.rams.roc.model_coulomb_load_n
+            },
+        }
+    }
+
+    /// What the ROC's model of a push assumes: with
+    /// [`crate::face::config::AdvanceConfig::push_model_pan_mass`] the pan's URDF mass (the
+    /// set support stands; the ram moves its pan), else the ram's mass setting; the Coulomb
+    /// load of `[controller.roc] model_coulomb_load_n`.
+    pub(super) fn push_model(&self) -> MoveModel {
+        MoveModel {
+            mass_kg: if self.cfg.advance.push_model_pan_mass {
+                self.face.pan_mass_kg
+            } else {
+                self.cfg.rams.plant.mass_kg
+            },
+            coulomb_load_n: self.cfg.rams.roc.model_coulomb_load_n,
+        }
+    }
+
     /// Both legs of support `i` at the set pressure.
     pub(super) fn legs_set(&self, i: usize) -> bool {
         let set = self.cfg.legs.set_pressure_pa * 0.999;
@@ -78,6 +147,7 @@ impl FaceSim {
         let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
         self.cycles[i].reference = Some(ram_move(&self.cfg.advance, q, stroke_m, duration_s, t_s));
         self.restarts[i] = Some(q);
+        self.move_models[i] = Some(self.pull_model());
     }
 
     /// Phase transitions and the sequencer.
@@ -288,6 +358,7 @@ impl FaceSim {
             {
                 let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
                 self.restarts[i] = Some(q);
+                self.move_models[i] = Some(self.push_model());
                 let (from_m, push_m) = if self.cfg.alignment.enabled {
                     // the pan's surveyed distance to its line
                     let (_, pan_x) = self.survey(i);
