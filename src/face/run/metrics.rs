@@ -22,7 +22,8 @@ pub struct MoveMetrics {
     pub mean_abs_error_mm: f64,
     /// RMS e [mm].
     pub rms_error_mm: f64,
-    /// Base travel during the pull [mm].
+    /// Base travel over the advance, from the start of the lowering (a pre-load may move the
+    /// base before the pull) to the end of the pull and its corrections [mm].
     pub base_travel_mm: f64,
     /// Alignment correction moves after the pull.
     pub corrections: usize,
@@ -162,7 +163,7 @@ impl TrackingAccumulator {
 pub(super) struct PullAccumulator {
     /// Tracking error over the main pull.
     pub(super) tracking: TrackingAccumulator,
-    /// Base x at the start of the pull [m].
+    /// Base x at the start of the lowering [m].
     pub(super) base_x0: f64,
     /// Base travel over the pull [m].
     pub(super) travel: f64,

@@ -209,12 +209,6 @@ impl FaceSim {
             };
             let dur = self.cfg.advance.pull_duration_s;
             self.start_pull(i, -step, dur, t_s);
-            let base_x = f64::from(
-                self.face.world.bodies[self.face.supports[i].base]
-                    .translation()
-                    .x,
-            );
-            self.pull_stats[i] = PullAccumulator::starting_at(base_x);
         }
     }
 
@@ -332,6 +326,11 @@ impl FaceSim {
                     let legs = self.leg_states(i);
                     self.cycles[i].legs_at_lowering_m = [legs[0].q_m, legs[1].q_m];
                     self.cycles[i].enter(Phase::Lowering, t_s);
+                    // the advance starts with the lowering: a pre-loaded ram may already move
+                    // the base while the legs come down
+                    let base = &self.face.world.bodies[self.face.supports[i].base];
+                    self.pull_stats[i] =
+                        PullAccumulator::starting_at(f64::from(base.translation().x));
                 }
                 self.sequencer.active_group = Some(g);
                 self.sequencer.next_group += 1;
