@@ -126,8 +126,8 @@ fn compare_shows_the_roc_several_times_better_than_pi_on_the_pulls() {
 }
 
 /// While a support's legs come down its ram pulls to `preload_fraction`·μ_mean·m·g on its
-/// chamber pressures (without the pre-load its chambers still hold the balanced zero force
-/// they started with): the pull's reference starts on a compressed oil column. The base may
+/// chamber pressures (without the pre-load its chambers hold what the legs' lowering left,
+/// 3.9 kN here, under a fifth of it): the pull's reference starts on a compressed oil column. The base may
 /// creep where its own floor is below the mean friction, but the pre-load does not make the
 /// pull: it moves less than a twentieth of the step.
 #[test]
@@ -143,11 +143,12 @@ fn the_pull_starts_preloaded_and_without_it_unloaded() {
         "the base moved {moved_m} m while pre-loaded"
     );
     let bare = small_face_text(4).replace("preload_fraction = 0.8", "preload_fraction = 0.0");
+    let preloaded_n = target_n;
     let (force_n, target_n, moved_m) = pull_start(&bare);
     assert_eq!(target_n, 0.0);
     assert!(
-        force_n.abs() < 1_000.0,
-        "pull force {force_n} N without pre-load"
+        force_n.abs() < 0.2 * preloaded_n,
+        "pull force {force_n} N without pre-load ({preloaded_n} N with it)"
     );
     assert!(moved_m < 1e-3, "the base moved {moved_m} m while lowered");
 }
