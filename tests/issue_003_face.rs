@@ -71,10 +71,18 @@ fn resting_supports_do_not_drift() {
 
 /// Support 2 of 5 pulled alone (alignment on or off): its set neighbours' bases before its
 /// pull, then everything (bases, pans, its ram) when it is set again.
+/// Support 2 of a 5-support face advanced alone, aligned or bare; bare without the pull's
+/// pre-load, whose pull then shows the conveyor's give in full.
 fn single_pull(aligned: bool) -> (f64, FaceSim, Vec<(f64, f64)>, f64) {
+    let preload = if aligned {
+        "preload_fraction = 0.8"
+    } else {
+        "preload_fraction = 0.0"
+    };
     let cfg = face(
         5,
         &[
+            ("preload_fraction = 0.8", preload),
             ("group_size = 2", "group_size = 1"),
             (
                 "cycles = 1",
@@ -86,8 +94,8 @@ fn single_pull(aligned: bool) -> (f64, FaceSim, Vec<(f64, f64)>, f64) {
     let step = cfg.advance.step_m;
     let mut sim = FaceSim::new(cfg).expect("face builds");
     use facetwin::face::cycle::Phase;
-    // run until support 2 has been lowered and starts its pull
-    while sim.cycles[2].phase != Phase::Pulling {
+    // run until support 2 starts its advance (its legs come down; the pre-load pulls)
+    while sim.cycles[2].phase != Phase::Lowering {
         sim.step();
         assert!(sim.time_s() < 60.0, "support 2 never started");
     }
@@ -106,18 +114,19 @@ fn single_pull(aligned: bool) -> (f64, FaceSim, Vec<(f64, f64)>, f64) {
 
 #[test]
 fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_step() {
-    // With the face's alignment (the shipped setting) the base advances by the step.
+    // With the face's alignment (the shipped setting) the base advances by the step, within
+    // what a lowered base may overshoot its line and cannot be pushed back from (1.04 mm
+    // measured on the shipped face).
     let (step, sim, before, _) = single_pull(true);
     let travel = base_x(&sim, 2) - before[2].0;
     assert!(
-        (travel - step).abs() < 1e-3,
+        (travel - step).abs() < 1.5e-3,
         "aligned: base travelled {:.2} mm for a {:.0} mm step",
         travel * 1e3,
         step * 1e3
     );
-    // Bare, the ram retracts by the step towards its end stop (the shipped ROC at k = 5 /s
-    // leaves up to 2 mm of lag against the floor's friction when the move ends: 1.86 mm
-    // measured), and what the base falls short of that retraction is exactly what the
+    // Bare, the ram retracts by the step towards its end stop (the ROC leaves up to 2 mm of
+    // lag against the floor's friction when the move ends), and what the base falls short of that retraction is exactly what the
     // conveyor gave way.
     let (step, sim, before, ram0) = single_pull(false);
     let stroke = ram0 - sim.sample(2).ram_stroke_m;
@@ -145,6 +154,12 @@ fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_ste
 /// One full cycle of a 6-support face with uniform friction and no sensor noise, face
 /// alignment on or off.
 fn uniform_cycle(aligned: bool) -> (FaceSim, facetwin::face::CycleMetrics) {
+    uniform_cycle_with(aligned, 0.8)
+}
+
+/// The uniform 6-support face with `preload_fraction` (the shipped face's is 0.8).
+fn uniform_cycle_with(aligned: bool, preload: f64) -> (FaceSim, facetwin::face::CycleMetrics) {
+    let preload = format!("preload_fraction = {preload:?}");
     let cfg = face(
         6,
         &[
@@ -152,6 +167,7 @@ fn uniform_cycle(aligned: bool) -> (FaceSim, facetwin::face::CycleMetrics) {
             ("noise = \"uniform\"", "noise = \"none\""),
             alignment(aligned),
             ("survey_noise_m = 0.2e-3", "survey_noise_m = 0.0"),
+            ("preload_fraction = 0.8", &preload),
         ],
     );
     let mut sim = FaceSim::new(cfg).expect("face builds");
@@ -216,8 +232,9 @@ fn without_alignment_the_conveyor_gives_way_under_each_pull_and_the_face_bends()
     // The bare twin: each pull drags the pulled pan back (the conveyor is held only by the
     // neighbours' rams through the chain), so a base falls short of its step by what its pan
     // gave way, differently along the face. That is the physics the alignment corrects.
-    let (_, bare) = uniform_cycle(false);
-    let (_, aligned) = uniform_cycle(true);
+    // Without the pull's pre-load: it takes up the pan's give before the pull starts.
+    let (_, bare) = uniform_cycle_with(false, 0.0);
+    let (_, aligned) = uniform_cycle_with(true, 0.0);
     eprintln!(
         "bare: supports {:?} conveyor {:?}; travel {:?}",
         bare.supports,

@@ -1,11 +1,11 @@
 //! The ROC's advantage on the twin: on a small face (4 supports in two groups of two, the
-//! settings of `face-30-pull-tuned.toml`, sensor noise ±50 µm, seeded) `facetwin compare` runs PI and ROC
+//! shipped face's settings, sensor noise ±50 µm, seeded) `facetwin compare` runs PI and ROC
 //! on the same face and seed; the ROC tracks the main pulls several times better than PI,
 //! and the pull's pre-load has the oil column compressed before the reference moves.
 //!
 //! The figures asserted are those this face reaches (README, "Face control"), with a margin
-//! of about 30 %: this face's figures are pull max 4.5 mm, mean RMS 0.97 mm and sync
-//! max 7.6 mm under ROC against PI's 29 / 14 / 8.4 mm. They fall short of the 3 / 0.5 / 2 mm
+//! of about 30 %: this face's figures are pull max 5.7 mm, mean RMS 1.08 mm and sync
+//! max 6.7 mm under ROC against PI's 30 / 15 / 7.2 mm. They fall short of the 3 / 0.5 / 2 mm
 //! the face is aiming at; the README says what limits them.
 
 use facetwin::face::cycle::Phase;
@@ -17,11 +17,11 @@ fn asset(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// The pull-tuned face cut down to `supports` supports (the snake as short as the conveyor's
+/// The shipped face cut down to `supports` supports (the snake as short as the conveyor's
 /// yaw freedom allows).
 fn small_face_text(supports: usize) -> String {
-    std::fs::read_to_string(asset("assets/scenarios/face-30-pull-tuned.toml"))
-        .expect("face-30-pull-tuned.toml")
+    std::fs::read_to_string(asset("assets/scenarios/face-30.toml"))
+        .expect("face-30.toml")
         .replace("supports = 30", &format!("supports = {supports}"))
         .replace("snake_supports = 16", "snake_supports = 15")
         .replace(
@@ -133,7 +133,7 @@ fn compare_shows_the_roc_several_times_better_than_pi_on_the_pulls() {
 #[test]
 fn the_pull_starts_preloaded_and_without_it_unloaded() {
     let (force_n, target_n, moved_m) = pull_start(&small_face_text(4));
-    assert!(target_n > 0.0, "the pull-tuned face pre-loads its pulls");
+    assert!(target_n > 0.0, "the shipped face pre-loads its pulls");
     assert!(
         (force_n - target_n).abs() < 0.1 * target_n,
         "pull force {force_n} N at the pull's start, pre-load {target_n} N"

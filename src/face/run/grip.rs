@@ -32,7 +32,9 @@ pub fn draw_friction(cfg: &FaceScenario) -> Vec<f64> {
 }
 
 impl FaceSim {
-    /// Static friction of the bases (see [`FaceWorld::set_grip`]): a standing support is gripped
+    /// Static friction of the bases (see [`FaceWorld::set_grip`]): a standing support — set,
+    /// setting, pushing its pan, or with its legs coming down (its ram may pre-load the pull;
+    /// on rapier's soft contacts alone the base crept up to 6 mm under that) — is gripped
     /// unless the horizontal force on its grip exceeded μ·N in the last step, in which case it
     /// slides until its base is (nearly) at rest again.
     pub(super) fn update_grips(&mut self, t_s: f64) {
@@ -59,7 +61,7 @@ impl FaceSim {
             }
             let standing = matches!(
                 self.cycles[i].phase,
-                Phase::Set | Phase::Setting | Phase::Pushing
+                Phase::Set | Phase::Setting | Phase::Lowering | Phase::Pushing
             );
             let want = standing && !self.slipping[i];
             if want != self.gripped[i] {
