@@ -11,6 +11,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
+/// Shortest time between two "slipped" events of one support [s].
+const SLIP_EVENT_INTERVAL_S: f64 = 1.0;
+
 /// Draw the floor friction under each base.
 pub fn draw_friction(cfg: &FaceScenario) -> Vec<f64> {
     let mut rng = StdRng::seed_from_u64(cfg.seed ^ 0xF1C7_10A5);
@@ -48,9 +51,14 @@ impl FaceSim {
                 let limit = self.friction[i] * (self.support_weight_n + legs);
                 if self.face.grip_force_n(i) > limit {
                     self.slipping[i] = true;
-                    self.events.push(format!(
-                        "{t_s:.3} s: support {i} slipped (static friction exceeded)"
-                    ));
+                    // a base creeping at its limit slips and re-grips step after step: one
+                    // event per second of it
+                    if t_s - self.last_slip_event_s[i] >= SLIP_EVENT_INTERVAL_S {
+                        self.last_slip_event_s[i] = t_s;
+                        self.events.push(format!(
+                            "{t_s:.3} s: support {i} slipped (static friction exceeded)"
+                        ));
+                    }
                 }
             }
             let speed = self.face.world.bodies[self.face.supports[i].base]

@@ -108,6 +108,8 @@ pub struct FaceSim {
     done: bool,
     gripped: Vec<bool>,
     slipping: Vec<bool>,
+    /// When each support's last "slipped" event was logged [s].
+    last_slip_event_s: Vec<f64>,
     /// Weight of one support (its URDF links' masses) on the floor, without the legs' set
     /// force [N].
     support_weight_n: f64,
@@ -194,6 +196,7 @@ impl FaceSim {
             done: false,
             gripped: vec![false; n],
             slipping: vec![false; n],
+            last_slip_event_s: vec![f64::NEG_INFINITY; n],
             support_weight_n: face.support_mass_kg * GRAVITY_M_S2,
             controller_kinds: vec![cfg.rams.controller_kind; n],
             disturbance: draw_disturbance(&cfg),
