@@ -127,9 +127,9 @@ fn compare_shows_the_roc_several_times_better_than_pi_on_the_pulls() {
 
 /// While a support's legs come down its ram pulls to `preload_fraction`·μ_mean·m·g on its
 /// chamber pressures (without the pre-load its chambers hold what the legs' lowering left,
-/// 3.9 kN here, under a fifth of it): the pull's reference starts on a compressed oil column. The base may
-/// creep where its own floor is below the mean friction, but the pre-load does not make the
-/// pull: it moves less than a twentieth of the step.
+/// a few kN, under a fifth of it): the pull's reference starts on a compressed oil column.
+/// The lowering base stands on its grip meanwhile (at most 0.004 mm measured): the pre-load
+/// does not make the pull.
 #[test]
 fn the_pull_starts_preloaded_and_without_it_unloaded() {
     let (force_n, target_n, moved_m) = pull_start(&small_face_text(4));
@@ -139,7 +139,7 @@ fn the_pull_starts_preloaded_and_without_it_unloaded() {
         "pull force {force_n} N at the pull's start, pre-load {target_n} N"
     );
     assert!(
-        moved_m < 0.03,
+        moved_m < 1e-4,
         "the base moved {moved_m} m while pre-loaded"
     );
     let bare = small_face_text(4).replace("preload_fraction = 0.8", "preload_fraction = 0.0");
@@ -150,7 +150,7 @@ fn the_pull_starts_preloaded_and_without_it_unloaded() {
         force_n.abs() < 0.2 * preloaded_n,
         "pull force {force_n} N without pre-load ({preloaded_n} N with it)"
     );
-    assert!(moved_m < 1e-3, "the base moved {moved_m} m while lowered");
+    assert!(moved_m < 1e-4, "the base moved {moved_m} m while lowered");
 }
 
 /// Support 0's pull force A2·P2 − A1·P1 [N] when its pull starts, the pre-load's target [N]
