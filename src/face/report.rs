@@ -1,6 +1,6 @@
 //! The human-readable summary of a face run, printed at the end of `facetwin run`.
 
-use super::run::FaceMetrics;
+use super::run::{CycleMetrics, FaceMetrics, MoveMetrics, TrackingMetrics};
 use std::fmt::Write as _;
 
 /// A few lines: stability, travel, tracking, synchronisation and straightness per cycle.
@@ -26,17 +26,9 @@ pub fn summary(m: &FaceMetrics) -> String {
         m.mean_base_travel_mm
     );
     for c in &m.cycles {
-        let pull = PhaseFigures::of(c.pulls.iter().map(|p| (p.max_abs_error_mm, p.rms_error_mm)));
-        let push = PhaseFigures::of(
-            c.pushes
-                .iter()
-                .map(|p| (p.max_abs_error_mm, p.rms_error_mm)),
-        );
-        let corr = PhaseFigures::of(
-            c.corrections
-                .iter()
-                .map(|p| (p.max_abs_error_mm, p.rms_error_mm)),
-        );
+        let pull = PhaseFigures::of(&c.pulls);
+        let push = PhaseFigures::of(&c.pushes);
+        let corr = PhaseFigures::of(&c.corrections);
         let _ = writeln!(
             s,
             "cycle {} (ended {:.1} s): pull tracking max {:.2} mm, mean rms {:.2} mm; sync max {:.2} mm, mean {:.2} mm",
@@ -90,11 +82,29 @@ pub struct PhaseFigures {
     pub mean_rms_mm: f64,
 }
 
+/// One ram's tracking in a move, as the report reads it.
+pub trait Tracked {
+    /// (max |e|, RMS e) [mm].
+    fn max_and_rms_mm(&self) -> (f64, f64);
+}
+
+impl Tracked for MoveMetrics {
+    fn max_and_rms_mm(&self) -> (f64, f64) {
+        (self.max_abs_error_mm, self.rms_error_mm)
+    }
+}
+
+impl Tracked for TrackingMetrics {
+    fn max_and_rms_mm(&self) -> (f64, f64) {
+        (self.max_abs_error_mm, self.rms_error_mm)
+    }
+}
+
 impl PhaseFigures {
-    /// From each ram's (max |e|, RMS e) [mm].
-    pub fn of(rams: impl Iterator<Item = (f64, f64)>) -> Self {
+    /// From each ram's tracking in the phase.
+    pub fn of<'a, T: Tracked + 'a>(rams: impl IntoIterator<Item = &'a T>) -> Self {
         let (mut moves, mut max_mm, mut sum_rms) = (0, 0.0f64, 0.0);
-        for (max, rms) in rams {
+        for (max, rms) in rams.into_iter().map(Tracked::max_and_rms_mm) {
             moves += 1;
             max_mm = max_mm.max(max);
             sum_rms += rms;
@@ -136,7 +146,7 @@ impl ControlFigures {
     /// The figures of `m`.
     pub fn of(m: &FaceMetrics) -> Self {
         let cycles = m.cycles.len().max(1) as f64;
-        let sync = |f: fn(&crate::face::CycleMetrics) -> (f64, f64)| {
+        let sync = |f: fn(&CycleMetrics) -> (f64, f64)| {
             let (mut max, mut sum) = (0.0f64, 0.0);
             for c in &m.cycles {
                 let (a, b) = f(c);
@@ -147,23 +157,11 @@ impl ControlFigures {
         };
         let last = m.cycles.last();
         Self {
-            pull: PhaseFigures::of(
-                m.cycles
-                    .iter()
-                    .flat_map(|c| c.pulls.iter().map(|p| (p.max_abs_error_mm, p.rms_error_mm))),
-            ),
+            pull: PhaseFigures::of(m.cycles.iter().flat_map(|c| &c.pulls)),
             pull_sync_mm: sync(|c| (c.sync_max_abs_mm, c.sync_mean_abs_mm)),
-            push: PhaseFigures::of(m.cycles.iter().flat_map(|c| {
-                c.pushes
-                    .iter()
-                    .map(|p| (p.max_abs_error_mm, p.rms_error_mm))
-            })),
+            push: PhaseFigures::of(m.cycles.iter().flat_map(|c| &c.pushes)),
             push_sync_mm: sync(|c| (c.push_sync_max_abs_mm, c.push_sync_mean_abs_mm)),
-            corrections: PhaseFigures::of(m.cycles.iter().flat_map(|c| {
-                c.corrections
-                    .iter()
-                    .map(|p| (p.max_abs_error_mm, p.rms_error_mm))
-            })),
+            corrections: PhaseFigures::of(m.cycles.iter().flat_map(|c| &c.corrections)),
             conveyor_lsq_max_mm: last.map_or(0.0, |c| c.conveyor.lsq_max_mm),
             supports_lsq_max_mm: last.map_or(0.0, |c| c.supports.lsq_max_mm),
         }

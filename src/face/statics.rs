@@ -19,7 +19,7 @@ use glam::DVec3;
 use crate::twin::{TwinError, UrdfModel};
 
 /// Gravitational acceleration [m/s²].
-const GRAVITY_M_S2: f64 = 9.81;
+pub const GRAVITY_M_S2: f64 = 9.81;
 
 /// The compressive load [N] on each of the legs named `legs` (their prismatic URDF joints)
 /// of `model`, at rest with the canopy free of the roof (see the module doc).
@@ -27,7 +27,11 @@ pub fn leg_static_loads_n<const N: usize>(
     model: &UrdfModel,
     legs: [&str; N],
 ) -> Result<[f64; N], TwinError> {
+    if N == 0 {
+        return Ok([0.0; N]);
+    }
     let frames = model.reference_frames();
+    let link_named = |name: &str| model.robot.links.iter().find(|l| l.name == name);
     let err = |what: String, why: &str| TwinError::invalid(&model.urdf_path, what, why);
     let frame_of = |link: &str| {
         frames.get(link).copied().ok_or_else(|| {
@@ -57,7 +61,8 @@ pub fn leg_static_loads_n<const N: usize>(
                     "closes no loop joint to the canopy (the leg must carry it)",
                 )
             })?;
-        pistons.push((joint.child.link.clone(), axis, pin));
+        let mass_kg = link_named(&joint.child.link).map_or(0.0, |l| l.inertial.mass.value);
+        pistons.push((joint.child.link.clone(), axis, pin, mass_kg));
     }
     let canopy = pistons[0].2.child.clone();
     if let Some((link, ..)) = pistons.iter().find(|p| p.2.child != canopy) {
@@ -75,19 +80,15 @@ pub fn leg_static_loads_n<const N: usize>(
     let canopy_frame = frame_of(&canopy)?;
     let h = canopy_frame.transform_point(DVec3::ZERO);
     let hinge_axis = (canopy_frame.rotation * DVec3::from_array(hinge.axis.xyz.0)).normalize();
-    let canopy_link = model
-        .robot
-        .links
-        .iter()
-        .find(|l| l.name == canopy)
-        .ok_or_else(|| err(format!("link '{canopy}'"), "is missing"))?;
+    let canopy_link =
+        link_named(&canopy).ok_or_else(|| err(format!("link '{canopy}'"), "is missing"))?;
     let c = canopy_frame.transform_point(DVec3::from_array(canopy_link.inertial.origin.xyz.0));
     let weight = DVec3::new(0.0, 0.0, -canopy_link.inertial.mass.value * GRAVITY_M_S2);
     let weight_moment = (c - h).cross(weight).dot(hinge_axis);
     // moment of a unit axial force in every leg
     let leg_moment: f64 = pistons
         .iter()
-        .map(|(_, axis, pin)| {
+        .map(|(_, axis, pin, _)| {
             let p = canopy_frame.transform_point(DVec3::from_array(pin.child_origin.xyz));
             (p - h).cross(*axis).dot(hinge_axis)
         })
@@ -100,13 +101,7 @@ pub fn leg_static_loads_n<const N: usize>(
     }
     let f_n = -weight_moment / leg_moment;
     let mut loads = [0.0; N];
-    for (load, (piston, axis, _)) in loads.iter_mut().zip(&pistons) {
-        let m_p = model
-            .robot
-            .links
-            .iter()
-            .find(|l| &l.name == piston)
-            .map_or(0.0, |l| l.inertial.mass.value);
+    for (load, (_, axis, _, m_p)) in loads.iter_mut().zip(&pistons) {
         *load = f_n + m_p * GRAVITY_M_S2 * axis.z;
     }
     Ok(loads)

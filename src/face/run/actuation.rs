@@ -7,7 +7,6 @@
 
 use super::modes::Mode;
 use super::FaceSim;
-use crate::control::Demands;
 use crate::face::config::FaceScenario;
 use crate::face::cycle::Phase;
 use rand::rngs::StdRng;
@@ -51,15 +50,15 @@ impl FaceSim {
         }
     }
 
-    /// Each controlled ram's true error e = q − r [m] at `t_s`, and the pulls' accumulated
-    /// tracking.
-    pub(super) fn record_ram_errors(&mut self, t_s: f64) {
+    /// Each controlled ram's true error e = q − r [m] against the reference of this step's
+    /// read, and the moves' accumulated tracking.
+    pub(super) fn record_ram_errors(&mut self) {
         for i in 0..self.cfg.supports {
             if self.modes[i] == Mode::Frozen {
                 continue;
             }
             self.ram_error_m[i] = 0.0;
-            let Some(r_now) = self.reference(i, t_s) else {
+            let Some(r_now) = self.references[i] else {
                 continue;
             };
             let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;

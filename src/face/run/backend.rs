@@ -17,7 +17,7 @@
 //! Arming is a no-op: a simulated valve is live.
 
 use super::modes::Mode;
-use super::{FaceSim, RamDriver};
+use super::{FaceSim, RamDriver, Restart};
 use crate::backend::{Backend, BackendError, Readings};
 use crate::control::{Demands, NoDemands};
 use crate::face::cycle::snake_reference;
@@ -58,11 +58,11 @@ impl FaceSim {
     /// resets it to the ram's stroke, as it would any restarted controller.
     fn build_move_controllers(&mut self, controllers: &mut [Box<dyn crate::control::Controller>]) {
         for (i, c) in controllers.iter_mut().enumerate() {
-            if let Some(m) = self.move_models.get_mut(i).and_then(Option::take) {
+            if let Some(Some(Restart { model, .. })) = self.restarts.get(i) {
                 *c = self.cfg.rams.build_controller_for_load(
                     self.controller_kinds[i],
-                    m.mass_kg,
-                    m.coulomb_load_n,
+                    model.mass_kg,
+                    model.coulomb_load_n,
                 );
             }
         }
@@ -103,7 +103,8 @@ impl Backend for FaceSim {
         readings.t_s = t_s;
         for i in 0..n {
             let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
-            readings.positions_m[i] = if self.reference(i, t_s).is_some() {
+            self.references[i] = self.reference(i, t_s);
+            readings.positions_m[i] = if self.references[i].is_some() {
                 self.sensors[i].measure(q_m)
             } else {
                 f64::NAN
@@ -161,7 +162,7 @@ impl Backend for FaceSim {
 
     fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
         self.restarts.fill(None);
-        self.record_ram_errors(t_s);
+        self.record_ram_errors();
         self.apply_cylinder_forces(t_s);
         self.record_sync();
         let front = self.sequencer.front.sample(t_s + period_s);

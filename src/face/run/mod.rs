@@ -25,10 +25,12 @@ mod sequencing;
 
 use super::config::FaceScenario;
 use super::cycle::{Phase, Sequencer, SupportCycle};
+use super::statics::GRAVITY_M_S2;
 use super::world::{build, FaceWorld, PITCH_M};
 use crate::backend::Readings;
 use crate::control::{ControlGroup, Controller};
 use crate::hydraulics::CylinderForceElement;
+use crate::reference::ReferenceSample;
 use crate::sim::noise::PositionSensor;
 use crate::twin::TwinError;
 use rand::rngs::StdRng;
@@ -36,7 +38,7 @@ use rand::SeedableRng;
 
 pub use actuation::draw_disturbance;
 pub use grip::draw_friction;
-pub use metrics::{CycleMetrics, FaceMetrics, MoveMetrics, SupportSample};
+pub use metrics::{CycleMetrics, FaceMetrics, MoveMetrics, SupportSample, TrackingMetrics};
 use metrics::{PullAccumulator, SyncStats, TrackingAccumulator};
 use modes::Mode;
 
@@ -60,9 +62,6 @@ enum RamDriver {
     },
 }
 
-/// Standard gravity [m/s²].
-const GRAVITY_M_S2: f64 = 9.81;
-
 /// The running face.
 pub struct FaceSim {
     /// Scenario.
@@ -84,10 +83,11 @@ pub struct FaceSim {
     control: ControlGroup,
     /// The readings of the face's cylinders, held here between steps.
     readings: Readings,
-    /// A ram whose move starts this step, from its stroke [m] (its controller is reset to it).
-    restarts: Vec<Option<f64>>,
-    /// Each ram that starts a move this step: the load its new controller's model assumes.
-    move_models: Vec<Option<MoveModel>>,
+    /// A ram whose move starts this step: its stroke [m] (its new controller is reset to it)
+    /// and what that controller's model assumes the move moves.
+    restarts: Vec<Option<Restart>>,
+    /// Each ram's reference at this step's read, where it is under position control.
+    references: Vec<Option<ReferenceSample>>,
     /// Each support's leg valve commands [V].
     leg_command_v: Vec<[f64; 2]>,
     /// The commands of the last write, one per cylinder [V].
@@ -122,6 +122,15 @@ pub struct FaceSim {
     alignment_home: Vec<(f64, f64)>,
     /// The alignment survey's noise.
     survey_rng: StdRng,
+}
+
+/// A ram move that starts this step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Restart {
+    /// The ram's stroke at the start [m].
+    pub(super) stroke_m: f64,
+    /// What the move's controller's model assumes.
+    pub(super) model: MoveModel,
 }
 
 /// What the ROC's nominal model of one ram move assumes it moves.
@@ -180,7 +189,7 @@ impl FaceSim {
             control: ControlGroup::new(3 * n),
             readings: Readings::new(3 * n),
             restarts: vec![None; n],
-            move_models: vec![None; n],
+            references: vec![None; n],
             leg_command_v: vec![[0.0; 2]; n],
             written_v: vec![0.0; 3 * n],
             modes: vec![Mode::Frozen; n],

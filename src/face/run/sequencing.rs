@@ -4,7 +4,9 @@
 //! position control (the face's [`Demands`]).
 
 use super::modes::Mode;
-use super::{FaceSim, MoveModel, PullAccumulator, RamDriver, LEG_TIMEOUT_S, MOVE_SETTLE_S};
+use super::{
+    FaceSim, MoveModel, PullAccumulator, RamDriver, Restart, LEG_TIMEOUT_S, MOVE_SETTLE_S,
+};
 use crate::control::Demands;
 use crate::face::cycle::{ram_move, snake_reference, Phase};
 use crate::face::world::{StrokeState, PITCH_M};
@@ -54,7 +56,7 @@ impl Demands for FaceSim {
     }
 
     fn restart_m(&self, i: usize) -> Option<f64> {
-        self.restarts.get(i).copied().flatten()
+        self.restarts.get(i).copied().flatten().map(|r| r.stroke_m)
     }
 
     fn valve_v(&self, i: usize) -> Option<f64> {
@@ -84,10 +86,9 @@ impl FaceSim {
         if adv.preload_fraction <= 0.0 || !lowering {
             return None;
         }
-        let target_n = adv.preload_fraction * self.cfg.friction_mean * self.support_weight_n;
-        let p = &self.rams[i].params;
-        let pr = &self.rams[i].pressures;
-        let pull_n = p.annulus_area_m2 * pr.rod_pa - p.piston_area_m2 * pr.cap_pa;
+        let target_n = adv.preload_fraction * self.mean_floor_friction_n();
+        let ram = &self.rams[i];
+        let pull_n = -ram.pressures.force_n(&ram.params);
         let band_n = 0.1 * target_n;
         Some(-adv.preload_command_v * ((target_n - pull_n) / band_n).clamp(-1.0, 1.0))
     }
@@ -100,11 +101,17 @@ impl FaceSim {
         MoveModel {
             mass_kg: self.cfg.rams.plant.mass_kg,
             coulomb_load_n: if self.cfg.advance.pull_model_load {
-                self.cfg.friction_mean * self.support_weight_n
+                self.mean_floor_friction_n()
             } else {
                 self.cfg.rams.roc.model_coulomb_load_n
             },
         }
+    }
+
+    /// The floor's mean friction on a lowered support, μ_mean·m·g [N] (its legs carry no roof
+    /// load): what a pull has to break loose.
+    fn mean_floor_friction_n(&self) -> f64 {
+        self.cfg.friction_mean * self.support_weight_n
     }
 
     /// What the ROC's model of a push assumes: with
@@ -146,8 +153,10 @@ impl FaceSim {
     pub(super) fn start_pull(&mut self, i: usize, stroke_m: f64, duration_s: f64, t_s: f64) {
         let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
         self.cycles[i].reference = Some(ram_move(&self.cfg.advance, q, stroke_m, duration_s, t_s));
-        self.restarts[i] = Some(q);
-        self.move_models[i] = Some(self.pull_model());
+        self.restarts[i] = Some(Restart {
+            stroke_m: q,
+            model: self.pull_model(),
+        });
     }
 
     /// Phase transitions and the sequencer.
@@ -356,8 +365,10 @@ impl FaceSim {
                 && front > self.face.supports[i].y_m
             {
                 let q = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
-                self.restarts[i] = Some(q);
-                self.move_models[i] = Some(self.push_model());
+                self.restarts[i] = Some(Restart {
+                    stroke_m: q,
+                    model: self.push_model(),
+                });
                 let (from_m, push_m) = if self.cfg.alignment.enabled {
                     // the pan's surveyed distance to its line
                     let (_, pan_x) = self.survey(i);
