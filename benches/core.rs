@@ -98,6 +98,8 @@ fn roc_step(c: &mut Criterion) {
                 measured_position_m: black_box(y),
                 reference,
                 neighbours: &[],
+                measured_pressures: None,
+                true_state: None,
             });
             saturated += usize::from(out.command_v.abs() >= 10.0);
             black_box(out)

@@ -44,7 +44,11 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Run(args)) => run_command(args),
         None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None)),
-        Some(Command::Compare { scenario, out }) => compare(scenario, &out),
+        Some(Command::Compare {
+            scenario,
+            out,
+            ideal,
+        }) => compare(scenario, &out, ideal),
         Some(Command::Paper { out }) => paper(&out),
         Some(Command::RigEmulator(args)) => rig_emulator(args),
         Some(Command::Rig(args)) => rig(args),
@@ -56,12 +60,19 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 /// `facetwin compare`.
-fn compare(scenario: Option<PathBuf>, out: &std::path::Path) -> Result<()> {
+fn compare(scenario: Option<PathBuf>, out: &std::path::Path, ideal: bool) -> Result<()> {
     let scenario = scenario.unwrap_or_else(app::default_face_scenario);
-    let (pi, roc) = app::run::compare_face(&scenario, out)
+    let runs = app::run::compare_face(&scenario, out, ideal)
         .with_context(|| format!("comparing PI and ROC on {}", scenario.display()))?;
-    print!("{}", facetwin::face::report::comparison(&pi, &roc));
-    println!("outputs: {}/pi, {}/roc", out.display(), out.display());
+    print!(
+        "{}",
+        facetwin::face::report::comparison(&runs.pi, &runs.roc, runs.ideal.as_ref())
+    );
+    let d = out.display();
+    match runs.ideal {
+        Some(_) => println!("outputs: {d}/pi, {d}/roc, {d}/ideal"),
+        None => println!("outputs: {d}/pi, {d}/roc"),
+    }
     Ok(())
 }
 

@@ -104,6 +104,8 @@ fn pi_step(pi: &mut PiController, y: f64, r: f64) -> f64 {
             ..Default::default()
         },
         neighbours: &[],
+        measured_pressures: None,
+        true_state: None,
     })
     .command_v
 }
@@ -151,6 +153,8 @@ fn roc_survives_a_nan_measurement() {
                 ..Default::default()
             },
             neighbours: &[],
+            measured_pressures: None,
+            true_state: None,
         });
         assert!(out.command_v.is_finite() && out.command_v.abs() <= 10.0);
         assert!(out

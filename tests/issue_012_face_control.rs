@@ -6,10 +6,20 @@
 //! The figures asserted are those this face reaches (README, "Face control"), with a margin
 //! of about 30 %: this face's figures are pull max 5.7 mm, mean RMS 1.08 mm and sync
 //! max 6.7 mm under ROC against PI's 30 / 15 / 7.2 mm. They fall short of the 3 / 0.5 / 2 mm
-//! the face is aiming at; the README says what limits them.
+//! the face is aiming at; the README says what limits them. The ideal reference (the ROC's
+//! law on the twin's true state, the measured load fed in) reaches those targets on the same
+//! run, so they stay the targets: 1.9 / 0.14 / 1.9 mm, asserted at the targets themselves.
+//!
+//! Beside the face: the pressure feedback's observer finds a moving rod's velocity and the
+//! load its pressures push against, the ideal reference the load it is fed, and a rig refuses
+//! the ideal reference.
 
+use facetwin::control::{ControlInput, Controller, IdealController, RocController, TrueState};
 use facetwin::face::cycle::Phase;
 use facetwin::face::{FaceScenario, FaceSim};
+use facetwin::hydraulics::ChamberPressures;
+use facetwin::reference::ReferenceSample;
+use facetwin::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -78,7 +88,7 @@ fn compare_shows_the_roc_several_times_better_than_pi_on_the_pulls() {
     std::fs::write(&face, small_face_text(4)).expect("write face");
     let out = dir.path().join("out");
     let run = Command::new(env!("CARGO_BIN_EXE_facetwin"))
-        .args(["compare"])
+        .args(["compare", "--ideal"])
         .arg(&face)
         .arg("--out")
         .arg(&out)
@@ -92,8 +102,20 @@ fn compare_shows_the_roc_several_times_better_than_pi_on_the_pulls() {
     );
     assert!(stdout.contains("| pull tracking max |"), "{stdout}");
     assert!(stdout.contains("PI / ROC"), "{stdout}");
+    assert!(stdout.contains("ROC / ideal"), "{stdout}");
     let p = read_metrics(&out.join("pi/metrics.json"));
     let r = read_metrics(&out.join("roc/metrics.json"));
+    let i = read_metrics(&out.join("ideal/metrics.json"));
+    assert!(i.stable && i.controller == "ideal");
+    assert_eq!(i.pull.0, 4);
+    // the measuring stick: with the true state the targets are within reach of this loop
+    assert!(i.pull.1 <= 3.0, "ideal pull max {} mm", i.pull.1);
+    assert!(i.pull.2 <= 0.5, "ideal pull mean RMS {} mm", i.pull.2);
+    assert!(
+        i.pull_sync_mm.0 <= 2.0,
+        "ideal pull sync max {} mm",
+        i.pull_sync_mm.0
+    );
     assert!(p.stable && r.stable);
     assert_eq!(
         (p.controller.as_str(), r.controller.as_str()),
@@ -178,4 +200,132 @@ fn pull_start(text: &str) -> (f64, f64, f64) {
         }
     }
     panic!("support 0 never started its pull");
+}
+
+/// The paper's simulated cylinder scenario with `extra` lines added to `[controller.roc]`.
+fn paper_scenario(extra: &str) -> Scenario {
+    let path = asset("assets/scenarios/paper-sim.toml");
+    let text = std::fs::read_to_string(&path).expect("paper-sim.toml");
+    let text = text.replacen("[controller.roc]", &format!("[controller.roc]\n{extra}"), 1);
+    Scenario::from_toml(&text, &path).expect("scenario")
+}
+
+/// Chamber pressures whose force A1·P1 − A2·P2 is `force_n` [N], with P2 = 5 MPa.
+fn pressures_for(s: &Scenario, force_n: f64) -> ChamberPressures {
+    let p = &s.plant;
+    let rod_pa = 5e6;
+    ChamberPressures {
+        cap_pa: (force_n + p.annulus_area_m2 * rod_pa) / p.piston_area_m2,
+        rod_pa,
+    }
+}
+
+fn sample(
+    t_s: f64,
+    y_m: f64,
+    pressures: Option<ChamberPressures>,
+    truth: Option<TrueState>,
+) -> ControlInput<'static> {
+    ControlInput {
+        t_s,
+        measured_position_m: y_m,
+        measured_pressures: pressures,
+        true_state: truth,
+        reference: ReferenceSample {
+            position_m: y_m,
+            ..Default::default()
+        },
+        neighbours: &[],
+    }
+}
+
+/// A rod moving at 0.1 m/s against a 30 kN load, its pressures carrying exactly that and the
+/// damping: the pressure feedback's observer settles on the velocity (within 0.1 mm/s) and
+/// on zero acceleration (within 0.01 m/s²), whereas the force alone, read as an acceleration,
+/// would say (F_h − b·v)/m = 2.5 m/s².
+#[test]
+fn the_pressure_observer_finds_the_velocity_and_the_load() {
+    let s = paper_scenario("pressure_feedback = true\npressure_observer_rad_s = 60.0");
+    let (v, load_n) = (0.1, 30_000.0);
+    let b = s.plant.viscous_damping_n_s_per_m;
+    let p = pressures_for(&s, load_n + b * v);
+    let mut roc = RocController::new(s.roc_config());
+    roc.reset(0.2);
+    let t = s.control_period_s;
+    let mut last = [0.0; 3];
+    for k in 0..(1.0 / t) as usize {
+        let ts = k as f64 * t;
+        let out = roc.update(&sample(ts, 0.2 + v * ts, Some(p), None));
+        last = out.state_estimate.expect("estimate");
+    }
+    assert!((last[1] - v).abs() < 1e-4, "v̂ = {} m/s", last[1]);
+    assert!(last[2].abs() < 0.01, "x_3 = {} m/s²", last[2]);
+    assert!(load_n / s.plant.mass_kg > 1.0, "the load is not negligible");
+}
+
+/// The ideal reference measures the load from the true state and the pressures: fed a rod
+/// accelerating at 0.5 m/s² against 20 kN, its acceleration is the true one after the
+/// filter has settled, within b·a·T/(2m) = 2.1e-5 m/s² (the period's mean force lags the
+/// rising damping force by half a period), and without a true state it commands nothing.
+#[test]
+fn the_ideal_reference_takes_the_load_it_is_fed() {
+    let s = paper_scenario("");
+    let (a, load_n) = (0.5, 20_000.0);
+    let params = s.plant;
+    let mut ideal = IdealController::new(s.ideal_config());
+    assert!(ideal.needs_true_state());
+    ideal.reset(0.2);
+    let t = s.control_period_s;
+    let mut x3 = f64::NAN;
+    for k in 0..2000 {
+        let ts = k as f64 * t;
+        let v = a * ts;
+        let force_n = load_n + params.mass_kg * a + params.viscous_damping_n_s_per_m * v;
+        let truth = TrueState {
+            position_m: 0.2 + 0.5 * a * ts * ts,
+            velocity_m_s: v,
+            accel_m_s2: a,
+            pressures: pressures_for(&s, force_n),
+        };
+        let out = ideal.update(&sample(ts, truth.position_m, None, Some(truth)));
+        assert!(out.command_v.is_finite());
+        x3 = out.state_estimate.expect("state")[2];
+    }
+    let lag = params.viscous_damping_n_s_per_m * a * t / (2.0 * params.mass_kg);
+    assert!(
+        (x3 - a - lag).abs() < 1e-9,
+        "x_3 = {x3} m/s², expected {a} + {lag}"
+    );
+    let out = ideal.update(&sample(2.0, 0.2, None, None));
+    assert_eq!(out.command_v, 0.0);
+}
+
+/// A rig cannot give the ideal reference its input: `facetwin rig --controller ideal` is
+/// refused with the reason before anything is connected.
+#[test]
+fn a_rig_refuses_the_ideal_reference() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let run = Command::new(env!("CARGO_BIN_EXE_facetwin"))
+        .current_dir(asset(""))
+        .args([
+            "rig",
+            "--map",
+            "assets/rig/paper-rig.toml",
+            "--scenario",
+            "assets/scenarios/paper-rig.toml",
+            "--controller",
+            "ideal",
+            "--connect",
+            "127.0.0.1:9",
+            "--out",
+        ])
+        .arg(dir.path().join("out"))
+        .output()
+        .expect("facetwin rig");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("\"ideal\" needs the plant's true state"),
+        "{stderr}"
+    );
 }

@@ -537,6 +537,8 @@ fn input(y: f64, r: f64) -> ControlInput<'static> {
             ..Default::default()
         },
         neighbours: &[],
+        measured_pressures: None,
+        true_state: None,
     }
 }
 
@@ -579,6 +581,8 @@ fn roc_adaptation_freezes_on_the_applied_command() {
                     ..Default::default()
                 },
                 neighbours: &[],
+                measured_pressures: None,
+                true_state: None,
             });
             assert!(
                 out.command_v.abs() > 0.01,

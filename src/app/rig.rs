@@ -199,6 +199,13 @@ fn check_match(map: &ChannelMap, s: &Scenario) -> Result<(), RigError> {
             s.cylinders
         )));
     }
+    if s.controller_kind == ControllerKind::Ideal {
+        return Err(fail(
+            "controller \"ideal\" needs the plant's true state, which only a simulation has; \
+             use \"pi\" or \"roc\" on a rig"
+                .to_string(),
+        ));
+    }
     if (map.period_s - s.control_period_s).abs() > 1e-12 {
         return Err(fail(format!(
             "the map's period_s {} s differs from the scenario's control_period_s {} s (the \

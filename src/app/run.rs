@@ -69,20 +69,40 @@ pub fn run_face_scenario(
     Ok(sim.metrics())
 }
 
-/// `facetwin compare <face> --out DIR`: the face under PI and under ROC, same scenario and
-/// seed, one run per thread, into `DIR/pi` and `DIR/roc` (as [`run_face_scenario`], without
-/// a rerun log); returns (PI, ROC) for [`crate::face::report::comparison`].
-pub fn compare_face(scenario: &Path, out: &Path) -> Result<(FaceMetrics, FaceMetrics), AppError> {
+/// The runs of one comparison.
+pub struct Comparison {
+    /// Under PI.
+    pub pi: FaceMetrics,
+    /// Under ROC.
+    pub roc: FaceMetrics,
+    /// Under the ideal reference, where asked for.
+    pub ideal: Option<FaceMetrics>,
+}
+
+/// `facetwin compare <face> --out DIR [--ideal]`: the face under PI and under ROC (and the
+/// ideal reference), same scenario and seed, one run per thread, into `DIR/pi`, `DIR/roc`
+/// (and `DIR/ideal`) (as [`run_face_scenario`], without a rerun log), for
+/// [`crate::face::report::comparison`].
+pub fn compare_face(scenario: &Path, out: &Path, ideal: bool) -> Result<Comparison, AppError> {
     let run = |kind: ControllerKind| {
         run_face_scenario(scenario, &out.join(kind.as_str()), Some(kind), None)
     };
-    let (pi, roc) = std::thread::scope(|s| {
+    let failed = |what: &str| AppError::Stopped(format!("the {what} run of the comparison failed"));
+    let (pi, roc, best) = std::thread::scope(|s| {
         let pi = s.spawn(|| run(ControllerKind::Pi));
+        let best = ideal.then(|| s.spawn(|| run(ControllerKind::Ideal)));
         let roc = run(ControllerKind::Roc);
-        (pi.join(), roc)
+        (pi.join(), roc, best.map(|b| b.join()))
     });
-    let pi = pi.map_err(|_| AppError::Stopped("the PI run of the comparison failed".into()))??;
-    Ok((pi, roc?))
+    let ideal = match best {
+        Some(b) => Some(b.map_err(|_| failed("ideal"))??),
+        None => None,
+    };
+    Ok(Comparison {
+        pi: pi.map_err(|_| failed("PI"))??,
+        roc: roc?,
+        ideal,
+    })
 }
 
 /// `facetwin run <scenario> --out DIR [--save FILE | --connect [ADDR]]`: simulate on the

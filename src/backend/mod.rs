@@ -77,6 +77,18 @@ pub struct PlantTruth {
     pub jerk_m_s3: f64,
 }
 
+impl PlantTruth {
+    /// The part of the truth a controller may be given ([`crate::control::TrueState`]).
+    pub fn state(&self) -> crate::control::TrueState {
+        crate::control::TrueState {
+            position_m: self.position_m,
+            velocity_m_s: self.velocity_m_s,
+            accel_m_s2: self.accel_m_s2,
+            pressures: self.pressures,
+        }
+    }
+}
+
 /// What one read returns. Buffers are reused from sample to sample.
 #[derive(Debug, Clone, Default)]
 pub struct Readings {

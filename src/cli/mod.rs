@@ -29,6 +29,8 @@ pub(crate) struct Cli {
 pub(crate) enum ControllerArg {
     Pi,
     Roc,
+    /// The ideal reference: the ROC's law on the twin's true state (simulation only).
+    Ideal,
 }
 
 impl From<ControllerArg> for ControllerKind {
@@ -36,6 +38,7 @@ impl From<ControllerArg> for ControllerKind {
         match c {
             ControllerArg::Pi => ControllerKind::Pi,
             ControllerArg::Roc => ControllerKind::Roc,
+            ControllerArg::Ideal => ControllerKind::Ideal,
         }
     }
 }
@@ -53,6 +56,11 @@ pub(crate) enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/compare")]
         out: PathBuf,
+        /// Also run the ideal reference (the ROC's law on the twin's true state, the
+        /// measured load fed in; `[controller.ideal]`) into --out/ideal: what any controller
+        /// of this loop could reach.
+        #[arg(long)]
+        ideal: bool,
     },
     /// Reproduce the paper's results: six cases, plots, and a table beside the paper's figures.
     Paper {

@@ -11,8 +11,31 @@
 //! neighbours' estimates are those of the previous sample (a cylinder not under control keeps
 //! its last estimate, or none after [`ControlGroup::forget`]).
 
-use super::{ControlInput, ControlOutput, Controller, TrackingEstimate};
+use super::{ControlInput, ControlOutput, Controller, TrackingEstimate, TrueState};
+use crate::hydraulics::ChamberPressures;
 use crate::reference::{PointToPoint, ReferenceSample};
+
+/// What the loop measured of one cylinder at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Rod position [m] (NaN: no valid reading).
+    pub position_m: f64,
+    /// Chamber pressures [Pa], where sensors are fitted.
+    pub pressures: Option<ChamberPressures>,
+    /// The plant's true state, where the controller asked for it and the backend knows it.
+    pub true_state: Option<TrueState>,
+}
+
+impl Measurement {
+    /// A position alone.
+    pub fn position(position_m: f64) -> Self {
+        Self {
+            position_m,
+            pressures: None,
+            true_state: None,
+        }
+    }
+}
 
 /// What each cylinder of a group is asked to do.
 pub trait Demands {
@@ -94,8 +117,9 @@ impl ControlGroup {
 
     /// One sample at `t_s`: a cylinder whose move restarts has its controller reset first;
     /// a cylinder with an open-loop valve command gets it; every other one with a reference
-    /// (and a controller) runs its controller on
-    /// `measure(i)` (called only for those, in index order) with the reference taken
+    /// (and a controller) runs its controller on `measure(i, wants_true_state)` (called only
+    /// for those, in index order; the flag is [`Controller::needs_true_state`]) with the
+    /// reference taken
     /// `reference_lead_s` ahead (the reference now where none lies that far ahead), coupled
     /// to its neighbours by the rule of the module doc; its command is clamped to
     /// ±`envelope_v`. A cylinder with neither gets 0 V.
@@ -103,7 +127,7 @@ impl ControlGroup {
         &mut self,
         controllers: &mut [Box<dyn Controller>],
         demands: &dyn Demands,
-        mut measure: impl FnMut(usize) -> f64,
+        mut measure: impl FnMut(usize, bool) -> Measurement,
         t_s: f64,
         envelope_v: f64,
     ) {
@@ -140,9 +164,12 @@ impl ControlGroup {
             let reference = demands
                 .reference(i, t_s + ctl.reference_lead_s())
                 .unwrap_or(now);
+            let m = measure(i, ctl.needs_true_state());
             let out = ctl.update(&ControlInput {
                 t_s,
-                measured_position_m: measure(i),
+                measured_position_m: m.position_m,
+                measured_pressures: m.pressures,
+                true_state: m.true_state,
                 reference,
                 neighbours: &self.neighbours,
             });

@@ -1,20 +1,27 @@
 //! Controllers: measurement in, command out. A controller never sees the plant's state; it gets
-//! the measured rod position, the reference and its neighbours' tracking-error estimates, and
-//! returns a valve command. This is the "control" phase of the loop
-//! (measure → **control** → actuate → integrate → record).
+//! the measured rod position (and the chamber pressures where sensors are fitted), the
+//! reference and its neighbours' tracking-error estimates, and returns a valve command. This is
+//! the "control" phase of the loop (measure → **control** → actuate → integrate → record).
+//!
+//! The one exception is the [`ideal::IdealController`], a measuring stick and not a controller
+//! to ship: it asks for the simulated plant's true state ([`Controller::needs_true_state`]),
+//! which only a simulated backend can give.
 
 pub mod differentiator;
 pub mod group;
+pub mod ideal;
 pub mod model;
 pub mod pi;
 pub mod rbf;
 pub mod roc;
 
+use crate::hydraulics::ChamberPressures;
 use crate::reference::ReferenceSample;
 use serde::Serialize;
 
 pub use differentiator::{Discretisation, LevantDifferentiator};
-pub use group::{ControlGroup, Demands, NoDemands};
+pub use group::{ControlGroup, Demands, Measurement, NoDemands};
+pub use ideal::{IdealConfig, IdealController};
 pub use model::NominalModel;
 pub use pi::{PiConfig, PiController};
 pub use rbf::{RbfConfig, RbfNetwork};
@@ -39,10 +46,28 @@ pub struct ControlInput<'a> {
     pub t_s: f64,
     /// Measured rod position [m].
     pub measured_position_m: f64,
+    /// Measured chamber pressures [Pa], where the backend has pressure sensors.
+    pub measured_pressures: Option<ChamberPressures>,
+    /// The plant's true state, given only to a controller that asks for it
+    /// ([`Controller::needs_true_state`]) on a backend that knows it.
+    pub true_state: Option<TrueState>,
     /// Desired trajectory at `t_s + reference_lead_s()`.
     pub reference: ReferenceSample,
     /// Adjacent cylinders' estimates from the previous sample (empty for a single cylinder).
     pub neighbours: &'a [TrackingEstimate],
+}
+
+/// A cylinder's true state, which only a simulated backend knows (see [`ideal`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrueState {
+    /// Rod position y [m].
+    pub position_m: f64,
+    /// Rod velocity ẏ [m/s].
+    pub velocity_m_s: f64,
+    /// Rod acceleration ÿ [m/s²] (on the face: the mean over the last physics step).
+    pub accel_m_s2: f64,
+    /// Chamber pressures [Pa].
+    pub pressures: ChamberPressures,
 }
 
 /// What a controller returns at one sample.
@@ -67,6 +92,11 @@ pub trait Controller: Send {
     /// How far ahead of the sample time the reference should be taken [s] (delay compensation).
     fn reference_lead_s(&self) -> f64 {
         0.0
+    }
+    /// Whether this controller needs the plant's true state in its input (only the
+    /// [`ideal::IdealController`], a reference that a rig cannot run).
+    fn needs_true_state(&self) -> bool {
+        false
     }
     /// Compute the command for one sample.
     fn update(&mut self, input: &ControlInput) -> ControlOutput;

@@ -26,6 +26,18 @@
 //!   ([`Controller::observe_applied`]), the command the valve really got. A sample's
 //!   adaptation step waits for that report (or is made at the next update, with the same
 //!   numbers, where no report comes).
+//! * Pressure feedback (beyond the paper; `pressure_feedback`, off by default): where the
+//!   backend reads the chamber pressures, f_1 and H of eq 26 are formed at the measured
+//!   (P1, P2) instead of the inferred ones, and the state the law acts on comes from an
+//!   extended state observer driven by the hydraulic force F_h = A1·P1 − A2·P2 instead of the
+//!   differentiator of a noisy position. With a_h = (F_h − b·v̂)/m [m/s²], ε = y − ŷ and the
+//!   observer bandwidth ω_o [rad/s] (all three poles at −ω_o):
+//!
+//!   dŷ/dt = v̂ + 3ω_o·ε,  dv̂/dt = a_h + d̂ + 3ω_o²·ε,  dd̂/dt = ω_o³·ε
+//!
+//!   so d̂ [m/s²] carries the load the pressures push against (−F_L/m), and
+//!   z = (ŷ, v̂, a_h + d̂), predicted over h as the differentiator's. The differentiator runs
+//!   beside it and takes over on a sample without valid pressures.
 //! * Missed samples ([`Controller::skip`], an overrun on hardware) advance the differentiator
 //!   by prediction alone (no correction), so its estimates stay on the elapsed time.
 //!
@@ -116,6 +128,9 @@ pub struct RocConfig {
     pub sample_period_s: f64,
     /// Cross-coupling.
     pub sync: SyncConfig,
+    /// Pressure feedback: the observer's bandwidth ω_o [rad/s] (`None`: off, the paper's
+    /// output feedback).
+    pub pressure_observer_rad_s: Option<f64>,
 }
 
 /// The ROC.
@@ -137,6 +152,30 @@ pub struct RocController {
     inv_robust_boundary: f64,
     /// The last update's adaptation (e_3 [m/s²], command [V]) waiting for the applied command.
     pending_adaptation: Option<(f64, f64)>,
+    /// The pressure feedback's observer (`None` until the first pressures).
+    observer: Option<ForceObserver>,
+}
+
+/// What the pressure feedback gives the law at one sample.
+#[derive(Debug, Clone, Copy)]
+struct Observed {
+    /// (ŷ [m], v̂ [m/s], x_3 [m/s²]) at t.
+    state: [f64; 3],
+    /// The same predicted over h.
+    predicted: [f64; 3],
+    /// The measured (P1, P2) [Pa].
+    pressures_pa: (f64, f64),
+}
+
+/// The pressure feedback's extended state observer (module doc).
+#[derive(Debug, Clone, Copy)]
+struct ForceObserver {
+    /// ŷ [m].
+    y_m: f64,
+    /// v̂ [m/s].
+    v_m_s: f64,
+    /// d̂ [m/s²].
+    d_m_s2: f64,
 }
 
 impl RocController {
@@ -181,6 +220,7 @@ impl RocController {
             nnc,
             horizon_taylor,
             pending_adaptation: None,
+            observer: None,
         }
     }
 
@@ -194,6 +234,50 @@ impl RocController {
     /// The compensator's weights, node by node.
     pub fn weights(&self) -> Vec<f64> {
         self.nnc.weights()
+    }
+
+    /// The pressure feedback's state (ŷ, v̂, a_h + d̂) at t, the same predicted to t + h, and
+    /// the measured (P1, P2) [Pa], after one observer step on the measured position `y_m` and `pressures`; `None`
+    /// where it is off or the readings are not valid. `estimate` (the differentiator's)
+    /// starts the observer.
+    fn pressure_state(
+        &mut self,
+        y_m: f64,
+        pressures: Option<crate::hydraulics::ChamberPressures>,
+        estimate: [f64; 3],
+    ) -> Option<Observed> {
+        let w = self.cfg.pressure_observer_rad_s?;
+        let p = pressures.filter(|p| p.cap_pa.is_finite() && p.rod_pa.is_finite())?;
+        if !y_m.is_finite() {
+            return None;
+        }
+        let params = &self.cfg.model.params;
+        let (m, b) = (params.mass_kg, params.viscous_damping_n_s_per_m);
+        let force_n = p.force_n(params);
+        let t = self.cfg.sample_period_s;
+        let o = self.observer.get_or_insert(ForceObserver {
+            y_m: estimate[0],
+            v_m_s: estimate[1],
+            d_m_s2: estimate[2] - (force_n - b * estimate[1]) / m,
+        });
+        // explicit Euler in sub-steps of at most 0.1/ω_o, on the sample held over the period
+        let steps = (10.0 * w * t).ceil().max(1.0);
+        let dt = t / steps;
+        for _ in 0..steps as usize {
+            let a_h = (force_n - b * o.v_m_s) / m;
+            let eps = y_m - o.y_m;
+            o.y_m += dt * (o.v_m_s + 3.0 * w * eps);
+            o.v_m_s += dt * (a_h + o.d_m_s2 + 3.0 * w * w * eps);
+            o.d_m_s2 += dt * w * w * w * eps;
+        }
+        let x3 = (force_n - b * o.v_m_s) / m + o.d_m_s2;
+        let h = self.cfg.prediction_horizon_s;
+        let z = [o.y_m + h * o.v_m_s + 0.5 * h * h * x3, o.v_m_s + h * x3, x3];
+        Some(Observed {
+            state: [o.y_m, o.v_m_s, x3],
+            predicted: z,
+            pressures_pa: (p.cap_pa, p.rod_pa),
+        })
     }
 
     /// ẑ_i(t + h) = Σ_{s ≥ i} h^{s−i}/(s−i)!·ẑ_s for i = 0, 1, 2, over all MAX_ORDER + 1 slots
@@ -225,6 +309,7 @@ impl Controller for RocController {
         self.hod.set_state(&[initial_position_m]);
         self.nnc.reset();
         self.pending_adaptation = None;
+        self.observer = None;
     }
 
     fn observe_applied(&mut self, applied_v: f64) {
@@ -250,7 +335,6 @@ impl Controller for RocController {
 
     fn update(&mut self, input: &ControlInput) -> ControlOutput {
         self.commit_adaptation();
-        let c = &self.cfg;
         let y = if input.measured_position_m.is_finite() {
             input.measured_position_m
         } else {
@@ -258,8 +342,13 @@ impl Controller for RocController {
         };
         self.hod.update(y);
         let raw = self.hod.estimates();
-        let estimate = [raw[0], raw[1], raw[2]];
-        let z = self.predicted_state();
+        let mut estimate = [raw[0], raw[1], raw[2]];
+        let mut z = self.predicted_state();
+        let measured = self.pressure_state(y, input.measured_pressures, estimate);
+        if let Some(o) = &measured {
+            (estimate, z) = (o.state, o.predicted);
+        }
+        let c = &self.cfg;
         let r = &input.reference;
 
         let own = TrackingEstimate {
@@ -298,8 +387,13 @@ impl Controller for RocController {
         // inferred pressures) are formed, and inverted, before the direction is known. (After
         // the compensator's call rather than before it: fewer values to keep across the call.)
         let st = self.model.state_terms(z[0], z[1], z[2]);
-        let up = self.model.pressures_for_force_pa(st.force_n, true);
-        let down = self.model.pressures_for_force_pa(st.force_n, false);
+        let (up, down) = match measured {
+            Some(Observed { pressures_pa, .. }) => (pressures_pa, pressures_pa),
+            None => (
+                self.model.pressures_for_force_pa(st.force_n, true),
+                self.model.pressures_for_force_pa(st.force_n, false),
+            ),
+        };
         let (h_up, h_down) = (st.h(up), st.h(down));
         let inv_f1_up = 1.0 / self.model.valve_term(&st, up, true);
         let inv_f1_down = 1.0 / self.model.valve_term(&st, down, false);

@@ -168,51 +168,78 @@ impl ControlFigures {
     }
 }
 
+/// The rows of `facetwin compare`'s table.
+const ROWS: [&str; 10] = [
+    "pull tracking max",
+    "pull mean RMS",
+    "pull sync max",
+    "pull sync mean",
+    "push tracking max",
+    "push mean RMS",
+    "push sync max",
+    "correction tracking max",
+    "conveyor LSQ max",
+    "supports LSQ max",
+];
+
+/// One run's figures in the order of [`ROWS`] [mm].
+fn column(m: &FaceMetrics) -> [f64; 10] {
+    let f = ControlFigures::of(m);
+    [
+        f.pull.max_mm,
+        f.pull.mean_rms_mm,
+        f.pull_sync_mm.0,
+        f.pull_sync_mm.1,
+        f.push.max_mm,
+        f.push.mean_rms_mm,
+        f.push_sync_mm.0,
+        f.corrections.max_mm,
+        f.conveyor_lsq_max_mm,
+        f.supports_lsq_max_mm,
+    ]
+}
+
 /// The table of `facetwin compare`: PI against ROC on the same face and seed, and how many
-/// times smaller the ROC's figure is (PI / ROC).
-pub fn comparison(pi: &FaceMetrics, roc: &FaceMetrics) -> String {
-    let (p, r) = (ControlFigures::of(pi), ControlFigures::of(roc));
-    let rows = [
-        ("pull tracking max", p.pull.max_mm, r.pull.max_mm),
-        ("pull mean RMS", p.pull.mean_rms_mm, r.pull.mean_rms_mm),
-        ("pull sync max", p.pull_sync_mm.0, r.pull_sync_mm.0),
-        ("pull sync mean", p.pull_sync_mm.1, r.pull_sync_mm.1),
-        ("push tracking max", p.push.max_mm, r.push.max_mm),
-        ("push mean RMS", p.push.mean_rms_mm, r.push.mean_rms_mm),
-        ("push sync max", p.push_sync_mm.0, r.push_sync_mm.0),
-        (
-            "correction tracking max",
-            p.corrections.max_mm,
-            r.corrections.max_mm,
-        ),
-        (
-            "conveyor LSQ max",
-            p.conveyor_lsq_max_mm,
-            r.conveyor_lsq_max_mm,
-        ),
-        (
-            "supports LSQ max",
-            p.supports_lsq_max_mm,
-            r.supports_lsq_max_mm,
-        ),
-    ];
+/// times smaller the ROC's figure is (PI / ROC); with the ideal reference, its figures and how
+/// many times the ROC's exceeds them (ROC / ideal).
+pub fn comparison(pi: &FaceMetrics, roc: &FaceMetrics, ideal: Option<&FaceMetrics>) -> String {
+    let (p, r, best) = (column(pi), column(roc), ideal.map(column));
+    let ratio = |a: f64, b: f64| {
+        if b > 0.0 {
+            format!("{:.1}×", a / b)
+        } else {
+            "—".into()
+        }
+    };
     let mut s = String::new();
     let _ = writeln!(
         s,
         "{} ({} supports, seed as in the scenario): PI against ROC",
         roc.scenario, roc.supports
     );
-    let _ = writeln!(s, "| figure [mm] | PI | ROC | PI / ROC |");
-    let _ = writeln!(s, "|---|---:|---:|---:|");
-    for (name, a, b) in rows {
-        let ratio = if b > 0.0 {
-            format!("{:.1}×", a / b)
-        } else {
-            "—".into()
-        };
-        let _ = writeln!(s, "| {name} | {a:.2} | {b:.2} | {ratio} |");
+    match best {
+        Some(_) => {
+            let _ = writeln!(
+                s,
+                "| figure [mm] | PI | ROC | PI / ROC | ideal | ROC / ideal |"
+            );
+            let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+        }
+        None => {
+            let _ = writeln!(s, "| figure [mm] | PI | ROC | PI / ROC |");
+            let _ = writeln!(s, "|---|---:|---:|---:|");
+        }
     }
-    for (m, label) in [(pi, "PI"), (roc, "ROC")] {
+    for (k, name) in ROWS.iter().enumerate() {
+        let (a, b) = (p[k], r[k]);
+        let _ = write!(s, "| {name} | {a:.2} | {b:.2} | {} |", ratio(a, b));
+        if let Some(i) = &best {
+            let _ = write!(s, " {:.2} | {} |", i[k], ratio(b, i[k]));
+        }
+        let _ = writeln!(s);
+    }
+    for (m, label) in [(Some(pi), "PI"), (Some(roc), "ROC"), (ideal, "ideal")] {
+        let Some(m) = m else { continue };
         if !m.stable {
             let _ = writeln!(s, "{label}: NOT finished / unstable");
         }

@@ -252,7 +252,7 @@ impl ViewState {
         };
         let next = match info.controller {
             ControllerKind::Pi => ControllerKind::Roc,
-            ControllerKind::Roc => ControllerKind::Pi,
+            ControllerKind::Roc | ControllerKind::Ideal => ControllerKind::Pi,
         };
         source.set_controller(i, next);
         let now = source.support_info(i).map(|s| s.controller);

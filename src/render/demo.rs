@@ -202,7 +202,7 @@ impl DemoFace {
         let advancing = f64::from(self.pose(i).lowered_m) * 0.1;
         let gain = match self.controllers[i] {
             ControllerKind::Pi => 1.0,
-            ControllerKind::Roc => 1.0 / 3.0,
+            ControllerKind::Roc | ControllerKind::Ideal => 1.0 / 3.0,
         };
         gain * (wobble + advancing)
     }

@@ -197,7 +197,7 @@ fn default_friction_velocity() -> f64 {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection {
-    /// "pi" or "roc".
+    /// "pi", "roc" or "ideal".
     pub kind: String,
     /// Output limit [V].
     #[serde(default = "default_command_limit")]
@@ -211,6 +211,51 @@ pub struct ControllerSection {
     /// ROC settings.
     #[serde(default)]
     pub roc: RocSection,
+    /// The ideal reference's gains.
+    #[serde(default)]
+    pub ideal: IdealSection,
+}
+
+/// `[controller.ideal]`: the gains of the ideal reference ([`crate::control::ideal`]), which
+/// takes everything else from `[controller.roc]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IdealSection {
+    /// k_1 [1/s].
+    #[serde(default = "default_ideal_gain")]
+    pub k1_per_s: f64,
+    /// k_2 [1/s].
+    #[serde(default = "default_ideal_gain")]
+    pub k2_per_s: f64,
+    /// k_3 [1/s].
+    #[serde(default = "default_ideal_gain")]
+    pub k3_per_s: f64,
+    /// Feed the measured load's force rate forward (off: it rings on the twin's contacts).
+    #[serde(default)]
+    pub disturbance_feedforward: bool,
+    /// Time constant of the filter on the measured disturbance [s].
+    #[serde(default = "default_ideal_filter")]
+    pub disturbance_filter_s: f64,
+}
+
+fn default_ideal_filter() -> f64 {
+    0.03
+}
+
+fn default_ideal_gain() -> f64 {
+    60.0
+}
+
+impl Default for IdealSection {
+    fn default() -> Self {
+        Self {
+            k1_per_s: default_ideal_gain(),
+            k2_per_s: default_ideal_gain(),
+            k3_per_s: default_ideal_gain(),
+            disturbance_feedforward: false,
+            disturbance_filter_s: default_ideal_filter(),
+        }
+    }
 }
 
 fn default_command_limit() -> f64 {
@@ -290,6 +335,13 @@ pub struct RocSection {
     /// The Coulomb load the controller's model assumes [N] (0 = none).
     #[serde(default)]
     pub model_coulomb_load_n: f64,
+    /// Pressure feedback (beyond the paper): act on the measured chamber pressures where the
+    /// backend reads them.
+    #[serde(default)]
+    pub pressure_feedback: bool,
+    /// The pressure feedback's observer bandwidth [rad/s].
+    #[serde(default = "default_pressure_observer")]
+    pub pressure_observer_rad_s: f64,
     /// Differentiator.
     #[serde(default)]
     pub hod: HodSection,
@@ -302,6 +354,9 @@ fn default_k1() -> f64 {
     100.0
 }
 fn default_k23() -> f64 {
+    60.0
+}
+fn default_pressure_observer() -> f64 {
     60.0
 }
 fn default_boundary() -> f64 {
@@ -324,6 +379,8 @@ impl Default for RocSection {
             model_valve_gain_scale: 1.0,
             model_valve_time_constant_s: None,
             model_coulomb_load_n: 0.0,
+            pressure_feedback: false,
+            pressure_observer_rad_s: default_pressure_observer(),
             hod: HodSection::default(),
             nnc: NncSection::default(),
         }

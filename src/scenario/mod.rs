@@ -15,13 +15,13 @@ pub(crate) use validate::{check_recording, plant_params};
 use crate::control::rbf::RbfConfig;
 use crate::control::roc::{HodConfig, RbfSignal};
 use crate::control::{
-    Controller, Discretisation, NominalModel, PiConfig, PiController, RocConfig, RocController,
-    SyncConfig,
+    Controller, Discretisation, IdealConfig, IdealController, NominalModel, PiConfig, PiController,
+    RocConfig, RocController, SyncConfig,
 };
 use crate::hydraulics::CylinderParams;
 use crate::load::FrictionLoad;
 use crate::reference::PointToPoint;
-use file::RocSection;
+use file::{IdealSection, RocSection};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -95,14 +95,18 @@ pub enum ControllerKind {
     Pi,
     /// Robust output-feedback controller.
     Roc,
+    /// The ideal reference ([`crate::control::ideal`]): the ROC's law on the simulated
+    /// plant's true state; a measuring stick that only a simulated backend can run.
+    Ideal,
 }
 
 impl ControllerKind {
-    /// "pi" / "roc".
+    /// "pi" / "roc" / "ideal".
     pub fn as_str(&self) -> &'static str {
         match self {
             Self::Pi => "pi",
             Self::Roc => "roc",
+            Self::Ideal => "ideal",
         }
     }
 }
@@ -167,6 +171,8 @@ pub struct Scenario {
     pub pi_gains: (f64, f64),
     /// ROC settings as written (turned into a [`RocConfig`] by [`Scenario::roc_config`]).
     pub roc: RocSection,
+    /// The ideal reference's gains as written.
+    pub ideal: IdealSection,
     /// Where it came from.
     pub source: PathBuf,
 }
@@ -243,6 +249,25 @@ impl Scenario {
             command_limit_v: self.command_limit_v,
             sample_period_s: self.control_period_s,
             sync: self.sync,
+            pressure_observer_rad_s: r.pressure_feedback.then_some(r.pressure_observer_rad_s),
+        }
+    }
+
+    /// The ideal reference's configuration: the ROC's model, prediction horizon, limit and
+    /// coupling, with the gains of `[controller.ideal]`.
+    pub fn ideal_config(&self) -> IdealConfig {
+        let roc = self.roc_config();
+        IdealConfig {
+            k1_per_s: self.ideal.k1_per_s,
+            k2_per_s: self.ideal.k2_per_s,
+            k3_per_s: self.ideal.k3_per_s,
+            disturbance_feedforward: self.ideal.disturbance_feedforward,
+            disturbance_filter_s: self.ideal.disturbance_filter_s,
+            prediction_horizon_s: roc.prediction_horizon_s,
+            model: roc.model,
+            command_limit_v: roc.command_limit_v,
+            sample_period_s: roc.sample_period_s,
+            sync: roc.sync,
         }
     }
 
@@ -269,6 +294,7 @@ impl Scenario {
         match kind {
             ControllerKind::Pi => Box::new(PiController::new(self.pi_config())),
             ControllerKind::Roc => Box::new(RocController::new(self.roc_config())),
+            ControllerKind::Ideal => Box::new(IdealController::new(self.ideal_config())),
         }
     }
 
@@ -287,6 +313,12 @@ impl Scenario {
                 cfg.model.params.mass_kg = mass_kg;
                 cfg.model.coulomb_load_n = coulomb_load_n;
                 Box::new(RocController::new(cfg))
+            }
+            ControllerKind::Ideal => {
+                let mut cfg = self.ideal_config();
+                cfg.model.params.mass_kg = mass_kg;
+                cfg.model.coulomb_load_n = coulomb_load_n;
+                Box::new(IdealController::new(cfg))
             }
         }
     }

@@ -59,6 +59,13 @@ impl Scenario {
             c.non_negative("controller.pi.ki_v_per_m_s", ctl.pi.ki_v_per_m_s)?,
         );
         validate_roc(&c, &ctl.roc)?;
+        c.positive("controller.ideal.k1_per_s", ctl.ideal.k1_per_s)?;
+        c.positive("controller.ideal.k2_per_s", ctl.ideal.k2_per_s)?;
+        c.positive("controller.ideal.k3_per_s", ctl.ideal.k3_per_s)?;
+        c.non_negative(
+            "controller.ideal.disturbance_filter_s",
+            ctl.ideal.disturbance_filter_s,
+        )?;
         Ok(Self {
             name: name_or_stem(raw.name.as_deref(), path, "scenario"),
             description: raw.description.clone(),
@@ -77,6 +84,7 @@ impl Scenario {
             sync,
             pi_gains,
             roc: ctl.roc.clone(),
+            ideal: ctl.ideal,
             source: path.to_path_buf(),
         })
     }
@@ -155,10 +163,11 @@ fn controller_kind(c: &Checker, kind: &str) -> Result<ControllerKind, ScenarioEr
     Ok(match kind {
         "pi" => ControllerKind::Pi,
         "roc" => ControllerKind::Roc,
+        "ideal" => ControllerKind::Ideal,
         other => {
             return Err(c.fail(
                 "controller.kind",
-                format!("must be \"pi\" or \"roc\" (got \"{other}\")"),
+                format!("must be \"pi\", \"roc\" or \"ideal\" (got \"{other}\")"),
             ))
         }
     })
@@ -324,6 +333,10 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
     c.positive("controller.roc.k2_per_s", r.k2_per_s)?;
     c.positive("controller.roc.k3_per_s", r.k3_per_s)?;
     c.non_negative("controller.roc.robust_gain_m_s3", r.robust_gain_m_s3)?;
+    c.positive(
+        "controller.roc.pressure_observer_rad_s",
+        r.pressure_observer_rad_s,
+    )?;
     c.positive(
         "controller.roc.robust_boundary_m_s2",
         r.robust_boundary_m_s2,

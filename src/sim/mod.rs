@@ -29,7 +29,7 @@ pub mod record;
 use crate::backend::{
     Backend, Pacer, PlantBackend, Readings, SimulatedClock, TripReason, Watchdog,
 };
-use crate::control::group::{ControlGroup, Demands};
+use crate::control::group::{ControlGroup, Demands, Measurement};
 use crate::control::{ControlOutput, Controller};
 use crate::reference::PointToPoint;
 use crate::scenario::Scenario;
@@ -440,7 +440,15 @@ pub fn control(
     group.step(
         controllers,
         demands,
-        |i| readings.positions_m[i],
+        |i, wants_true_state| Measurement {
+            position_m: readings.positions_m[i],
+            pressures: readings.pressures.get(i).copied().flatten(),
+            true_state: if wants_true_state {
+                backend.truth(i, t_s).map(|s| s.state())
+            } else {
+                None
+            },
+        },
         t_s,
         envelope_v,
     );

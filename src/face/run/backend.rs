@@ -18,7 +18,7 @@
 
 use super::modes::Mode;
 use super::{FaceSim, RamDriver, Restart};
-use crate::backend::{Backend, BackendError, Readings};
+use crate::backend::{Backend, BackendError, PlantTruth, Readings};
 use crate::control::{Demands, NoDemands};
 use crate::face::cycle::snake_reference;
 
@@ -160,6 +160,22 @@ impl Backend for FaceSim {
         Some(self)
     }
 
+    /// A ram's true stroke, its rate, its acceleration over the last step and its chamber
+    /// pressures (the legs': none, they run open loop).
+    fn truth(&self, i: usize, _t_s: f64) -> Option<PlantTruth> {
+        if i >= self.cfg.supports {
+            return None;
+        }
+        let (q_m, v_m_s) = self.ram_stroke(i);
+        Some(PlantTruth {
+            position_m: q_m,
+            velocity_m_s: v_m_s,
+            accel_m_s2: self.ram_accel_m_s2[i],
+            pressures: self.rams[i].pressures,
+            jerk_m_s3: f64::NAN,
+        })
+    }
+
     fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
         self.restarts.fill(None);
         self.record_ram_errors();
@@ -170,7 +186,14 @@ impl Backend for FaceSim {
         let done = self.sequencer.cycles_done as f64 * step;
         self.face
             .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
+        // the stroke rates before the step, then their change over it
+        for i in 0..self.cfg.supports {
+            self.ram_accel_m_s2[i] = self.ram_stroke(i).1;
+        }
         self.face.step();
+        for i in 0..self.cfg.supports {
+            self.ram_accel_m_s2[i] = (self.ram_stroke(i).1 - self.ram_accel_m_s2[i]) / period_s;
+        }
         self.step += 1;
         Ok(())
     }

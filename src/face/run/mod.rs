@@ -78,6 +78,9 @@ pub struct FaceSim {
     sensors: Vec<PositionSensor>,
     ram_command_v: Vec<f64>,
     ram_error_m: Vec<f64>,
+    /// Each ram's stroke acceleration over the last physics step [m/s²] (the truth that the
+    /// ideal reference is given).
+    ram_accel_m_s2: Vec<f64>,
     /// The control state of the face's cylinders (the rams' tracking estimates, shared with
     /// the neighbours), held here between steps.
     control: ControlGroup,
@@ -186,6 +189,7 @@ impl FaceSim {
             sensors,
             ram_command_v: vec![0.0; n],
             ram_error_m: vec![0.0; n],
+            ram_accel_m_s2: vec![0.0; n],
             control: ControlGroup::new(3 * n),
             readings: Readings::new(3 * n),
             restarts: vec![None; n],
