@@ -7,6 +7,7 @@ pub mod cycle;
 pub mod output;
 pub mod report;
 pub mod rerun_log;
+pub mod roof;
 pub mod run;
 pub mod scaling;
 pub mod scene;

@@ -2,8 +2,9 @@
 //! `log_every_steps` physics steps and at the end. The CSV observer writes
 //! `face_timeseries.csv` (one row per logged step: `time_s, shearer_support`, then per support
 //! `s{i}_phase, s{i}_ram_stroke_m, s{i}_ram_error_m, s{i}_ram_command_v, s{i}_ram_cap_pa,
-//! s{i}_ram_rod_pa, s{i}_leg_cap_pa, s{i}_base_x_m, s{i}_pan_x_m`) and `cycles.csv` (one row
-//! per cycle and support: offsets, travel and pull tracking); rows are written as they come,
+//! s{i}_ram_rod_pa, s{i}_leg_cap_pa` (the legs' mean), `s{i}_leg0_cap_pa, s{i}_leg1_cap_pa,
+//! s{i}_base_x_m, s{i}_pan_x_m`) and `cycles.csv` (one row per cycle and support: offsets,
+//! travel, pull tracking and each leg's pressure record); rows are written as they come,
 //! so an interrupted run keeps everything up to its last logged step.
 
 use super::run::FaceSim;
@@ -11,6 +12,24 @@ use super::world::PITCH_M;
 use crate::output::OutputError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// The leg columns of `cycles.csv`, for leg 0 then leg 1 (pressures in MPa, an empty cell
+/// where the leg did not set or was not lowered in the cycle).
+const LEG_COLUMNS: &str = ",leg0_set_mpa,leg0_final_mpa,leg0_mean_mpa,leg0_max_mpa,leg0_yields,leg0_yield_s,leg1_set_mpa,leg1_final_mpa,leg1_mean_mpa,leg1_max_mpa,leg1_yields,leg1_yield_s";
+
+/// One leg's cells of a `cycles.csv` row, each after a comma.
+fn leg_cells(l: &crate::face::run::LegCycleMetrics) -> String {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
+    format!(
+        ",{},{},{:.4},{:.4},{},{:.4}",
+        opt(l.set_pressure_mpa),
+        opt(l.final_pressure_mpa),
+        l.mean_pressure_mpa,
+        l.max_pressure_mpa,
+        l.yield_count,
+        l.yield_time_s
+    )
+}
 
 /// Something that records a face run.
 pub trait FaceObserver {
@@ -70,6 +89,8 @@ impl FaceObserver for CsvObserver {
                 "ram_cap_pa",
                 "ram_rod_pa",
                 "leg_cap_pa",
+                "leg0_cap_pa",
+                "leg1_cap_pa",
                 "base_x_m",
                 "pan_x_m",
             ] {
@@ -94,7 +115,7 @@ impl FaceObserver for CsvObserver {
         for i in 0..sim.cfg.supports {
             let s = sim.sample(i);
             line.push_str(&format!(
-                ",{},{:.9},{:.9e},{:.6},{:.9e},{:.9e},{:.9e},{:.9},{:.9}",
+                ",{},{:.9},{:.9e},{:.6},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9},{:.9}",
                 phase_code(s.phase),
                 s.ram_stroke_m,
                 s.ram_error_m,
@@ -102,6 +123,8 @@ impl FaceObserver for CsvObserver {
                 s.ram_cap_pa,
                 s.ram_rod_pa,
                 s.leg_cap_pa,
+                s.leg_caps_pa[0],
+                s.leg_caps_pa[1],
                 s.base_x_m,
                 s.pan_x_m
             ));
@@ -123,15 +146,20 @@ impl FaceObserver for CsvObserver {
         );
         writeln!(
             w,
-            "cycle,support,friction,support_offset_mm,pan_offset_mm,base_travel_mm,pull_max_abs_error_mm,pull_rms_error_mm"
+            "cycle,support,friction,support_offset_mm,pan_offset_mm,base_travel_mm,pull_max_abs_error_mm,pull_rms_error_mm{}",
+            LEG_COLUMNS
         )
         .map_err(OutputError::io(&cycles))?;
         for c in sim.cycle_metrics() {
             for i in 0..sim.cfg.supports {
                 let pull = c.pulls.iter().find(|p| p.support == i);
+                let legs = c.legs.iter().find(|l| l.support == i).map_or_else(
+                    || ",,,,,,".repeat(2),
+                    |l| l.legs.iter().map(leg_cells).collect::<String>(),
+                );
                 writeln!(
                     w,
-                    "{},{},{:.4},{:.4},{:.4},{},{},{}",
+                    "{},{},{:.4},{:.4},{:.4},{},{},{}{}",
                     c.cycle,
                     i,
                     sim.friction[i],
@@ -140,6 +168,7 @@ impl FaceObserver for CsvObserver {
                     pull.map_or(String::new(), |p| format!("{:.4}", p.base_travel_mm)),
                     pull.map_or(String::new(), |p| format!("{:.4}", p.max_abs_error_mm)),
                     pull.map_or(String::new(), |p| format!("{:.4}", p.rms_error_mm)),
+                    legs,
                 )
                 .map_err(OutputError::io(&cycles))?;
             }

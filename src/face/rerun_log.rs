@@ -7,7 +7,7 @@
 //! | `/face/support/017/<link>` | a support link's pose (every logged step it has moved by more than 20 µm or turned by about 40 µrad since its last logged pose) and, static, its collision geometry coloured by part |
 //! | `/face/pan/017/<link>` | the same for its line pan |
 //! | `/face/support/017/ram/stroke_m`, `…/cap_pressure_pa`, `…/rod_pressure_pa`, `…/command_v`, `…/error_m` | the advancing cylinder's scalars (logged when one of the support's channels changed) |
-//! | `/face/support/017/legs/cap_pressure_pa`, `/face/support/017/phase` | mean leg pressure; the cycle phase (0 set, 1 setting, 2 lowering, 3 pulling, 4 pushing) |
+//! | `/face/support/017/legs/cap_pressure_pa`, `/face/support/017/legs/{0,1}/cap_pressure_pa`, `/face/support/017/phase` | mean leg pressure, each leg's; the cycle phase (0 set, 1 setting, 2 lowering, 3 pulling, 4 pushing) |
 //! | `/face/lines/conveyor`, `/face/lines/supports` | the pan and base centre lines |
 //! | `/face/straightness/{conveyor,supports}/{head_tail,lsq}_{max,rms}_mm` | per finished cycle |
 //! | `/face/shearer_support` | the shearer's position along the face, as a support index |
@@ -22,6 +22,19 @@ use crate::output::OutputError;
 use crate::recording_log::{Axis, LogError, Pose, RunLogger, Shape};
 use rapier3d::prelude::*;
 
+/// Each support's channels under `/face/support/NNN/`.
+const SCALARS: [&str; 9] = [
+    "ram/stroke_m",
+    "ram/cap_pressure_pa",
+    "ram/rod_pressure_pa",
+    "ram/command_v",
+    "ram/error_m",
+    "legs/cap_pressure_pa",
+    "legs/0/cap_pressure_pa",
+    "legs/1/cap_pressure_pa",
+    "phase",
+];
+
 fn to_output(e: LogError) -> OutputError {
     OutputError::Log {
         message: e.to_string(),
@@ -34,7 +47,7 @@ pub struct RerunObserver {
     cycles_logged: usize,
     events_logged: usize,
     last_pose: Vec<[f32; 7]>,
-    last_scalars: Vec<[f64; 7]>,
+    last_scalars: Vec<[f64; SCALARS.len()]>,
 }
 
 fn colour(link: &str) -> [u8; 4] {
@@ -141,38 +154,7 @@ impl RerunObserver {
                 }
                 k += 1;
             }
-            let x = sim.sample(i);
-            let values = [
-                x.ram_stroke_m,
-                x.ram_cap_pa,
-                x.ram_rod_pa,
-                x.ram_command_v,
-                x.ram_error_m,
-                x.leg_cap_pa,
-                f64::from(super::output::phase_code(x.phase)),
-            ];
-            // A frozen support's channels do not change: they are logged when they do (and at
-            // the start and the end), which keeps a long face recording small.
-            if self.last_scalars.len() <= i {
-                self.last_scalars.push([f64::NAN; 7]);
-            }
-            if self.last_scalars[i] != values || last {
-                let p = format!("/face/support/{i:03}");
-                let names = [
-                    "ram/stroke_m",
-                    "ram/cap_pressure_pa",
-                    "ram/rod_pressure_pa",
-                    "ram/command_v",
-                    "ram/error_m",
-                    "legs/cap_pressure_pa",
-                    "phase",
-                ];
-                let paths: Vec<String> = names.iter().map(|n| format!("{p}/{n}")).collect();
-                let items: Vec<(&str, f64)> =
-                    paths.iter().map(String::as_str).zip(values).collect();
-                log.log_scalars(&items).map_err(to_output)?;
-                self.last_scalars[i] = values;
-            }
+            log_support_scalars(&mut self.last_scalars, log, sim, i, last)?;
         }
         log.log_scalar(
             "/face/shearer_support",
@@ -263,4 +245,38 @@ const POSE_TOLERANCE_RAD: f32 = 2e-5;
 fn moved(last: &[f32; 7], now: &[f32; 7]) -> bool {
     (0..3).any(|k| (last[k] - now[k]).abs() > POSE_TOLERANCE_M)
         || (3..7).any(|k| (last[k] - now[k]).abs() > POSE_TOLERANCE_RAD)
+}
+
+/// Support `i`'s channels ([`SCALARS`]), where they changed since they were last logged
+/// (a frozen support's do not: this keeps a long face recording small), and at the end.
+fn log_support_scalars(
+    last_scalars: &mut Vec<[f64; SCALARS.len()]>,
+    log: &RunLogger,
+    sim: &FaceSim,
+    i: usize,
+    last: bool,
+) -> Result<(), OutputError> {
+    let x = sim.sample(i);
+    let values = [
+        x.ram_stroke_m,
+        x.ram_cap_pa,
+        x.ram_rod_pa,
+        x.ram_command_v,
+        x.ram_error_m,
+        x.leg_cap_pa,
+        x.leg_caps_pa[0],
+        x.leg_caps_pa[1],
+        f64::from(super::output::phase_code(x.phase)),
+    ];
+    if last_scalars.len() <= i {
+        last_scalars.push([f64::NAN; SCALARS.len()]);
+    }
+    if last_scalars[i] != values || last {
+        let p = format!("/face/support/{i:03}");
+        let paths: Vec<String> = SCALARS.iter().map(|n| format!("{p}/{n}")).collect();
+        let items: Vec<(&str, f64)> = paths.iter().map(String::as_str).zip(values).collect();
+        log.log_scalars(&items).map_err(to_output)?;
+        last_scalars[i] = values;
+    }
+    Ok(())
 }

@@ -185,6 +185,7 @@ impl SceneSource for FaceScene {
             command_v: s.ram_command_v,
             error_m: s.ram_error_m,
             straightness_m: offsets[i],
+            leg_pressure_pa: s.leg_caps_pa[0].max(s.leg_caps_pa[1]),
             controller: self.sim.controller_kind(i),
         })
     }

@@ -133,7 +133,28 @@ pub struct FaceWorld {
     pub leg_static_load_n: [f64; 2],
     /// A body that was simulated has been frozen since the last step (see [`FaceWorld::step`]).
     frozen_since_step: bool,
+    /// The roof above each support, where the roof moves (else one fixed plane, none here).
+    pub roof: Vec<RoofSlab>,
 }
+
+/// The roof above one support: a kinematic slab [`FaceWorld::lower_roof`] moves down.
+#[derive(Debug, Clone, Copy)]
+pub struct RoofSlab {
+    /// The body.
+    pub body: RigidBodyHandle,
+    /// How far it has been lowered [m].
+    pub lowered_m: f64,
+    /// Its centre's height as built [m].
+    z0_m: f64,
+}
+
+/// The roof slab's half extents along x (the advance: it covers 30 cycles of a 0.6 m step
+/// either way of the face line) and z [m]; along y it is half the pitch.
+const ROOF_SLAB_HALF_X_M: f64 = 20.0;
+const ROOF_SLAB_HALF_Z_M: f64 = 0.25;
+/// The roof moves in steps of at least this much [m]: f32 at 1.5 m resolves 0.12 µm, and a
+/// face's 1–100 mm/h is nanometres per physics step.
+const ROOF_STEP_M: f64 = 1e-6;
 
 /// Rapier settings for the face: friction solved in the biased pass too (without it resting
 /// boxes creep under the soft-contact penetration recovery — see [`crate::bench`] settings),
@@ -222,7 +243,8 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters = integration_parameters(cfg.physics_dt_s, 4);
-    add_floor_and_roof(&mut world, cfg);
+    let moving_roof = cfg.roof_convergence_m_s > 0.0 || cfg.roof_weighting.is_some();
+    add_floor_and_roof(&mut world, cfg, !moving_roof);
     let n = cfg.supports;
     // the ram starts extended by one step plus its reserve (the conveyor was pushed)
     let step = (cfg.advance.step_m + cfg.advance.ram_reserve_m) as f32;
@@ -230,7 +252,16 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         .map(|i| build_support(&mut world, cfg, &models, i, friction[i], step))
         .collect::<Result<Vec<_>, _>>()?;
     let drive_frames = chain_conveyor(&mut world, &supports, step);
+    let roof = if moving_roof {
+        supports
+            .iter()
+            .map(|s| add_roof_slab(&mut world, cfg, s.y_m))
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(FaceWorld {
+        roof,
         world,
         supports,
         drive_frames,
@@ -241,17 +272,19 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     })
 }
 
-/// The floor (μ = 1; each base's own friction multiplies it) and the roof half-spaces.
-fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario) {
+/// The floor (μ = 1; each base's own friction multiplies it) and, for a still roof, the roof
+/// half-space.
+fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario, still_roof: bool) {
     let ground = world.insert_body(RigidBodyBuilder::fixed());
-    for (normal, z, mu) in [
-        (Vector::Z, 0.0, 1.0),
-        (
-            -Vector::Z,
-            cfg.roof_height_m as f32,
-            cfg.roof_friction as f32,
-        ),
-    ] {
+    let roof = (
+        -Vector::Z,
+        cfg.roof_height_m as f32,
+        cfg.roof_friction as f32,
+    );
+    for (normal, z, mu) in [(Vector::Z, 0.0, 1.0), roof]
+        .into_iter()
+        .take(if still_roof { 2 } else { 1 })
+    {
         world.colliders.insert_with_parent(
             ColliderBuilder::new(SharedShape::halfspace(normal))
                 .translation(Vector::new(0.0, 0.0, z))
@@ -261,6 +294,36 @@ fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario) {
             ground,
             &mut world.bodies,
         );
+    }
+}
+
+/// The roof above the support at `y_m`: a kinematic slab one pitch wide whose underside is
+/// the roof plane.
+fn add_roof_slab(world: &mut PhysicsWorld, cfg: &FaceScenario, y_m: f64) -> RoofSlab {
+    let z0_m = cfg.roof_height_m + ROOF_SLAB_HALF_Z_M;
+    let body = world.insert_body(
+        RigidBodyBuilder::kinematic_position_based().translation(Vector::new(
+            0.0,
+            y_m as f32,
+            z0_m as f32,
+        )),
+    );
+    world.colliders.insert_with_parent(
+        ColliderBuilder::cuboid(
+            ROOF_SLAB_HALF_X_M as f32,
+            (0.5 * PITCH_M) as f32,
+            ROOF_SLAB_HALF_Z_M as f32,
+        )
+        .friction(cfg.roof_friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Multiply)
+        .restitution(0.0),
+        body,
+        &mut world.bodies,
+    );
+    RoofSlab {
+        body,
+        lowered_m: 0.0,
+        z0_m,
     }
 }
 
@@ -605,6 +668,23 @@ impl FaceWorld {
                 let imp = j.impulses;
                 f64::from((imp[0] * imp[0] + imp[1] * imp[1]).sqrt()) / dt
             })
+    }
+
+    /// Lower the roof above support i to `lowering_m(i)` [m] below its height as built, for
+    /// the coming step, where it has moved by [`ROOF_STEP_M`] or more since it was last moved
+    /// (a still roof: nothing).
+    pub fn lower_roof(&mut self, lowering_m: impl Fn(usize) -> f64) {
+        for (i, slab) in self.roof.iter_mut().enumerate() {
+            let s = lowering_m(i);
+            if (s - slab.lowered_m).abs() < ROOF_STEP_M {
+                continue;
+            }
+            let b = &mut self.world.bodies[slab.body];
+            let mut p = *b.position();
+            p.translation.z = (slab.z0_m - s) as f32;
+            b.set_next_kinematic_position(p);
+            slab.lowered_m = s;
+        }
     }
 
     /// Move the drive frames to x0 + `advance_m(y)` for the coming step.

@@ -125,6 +125,68 @@ impl Valve {
     }
 }
 
+/// A leg's yield (pressure-relief) valve on its cap side: closed below the cracking pressure
+/// P_y, above it relieving to tank along the linear flow–pressure characteristic
+/// Q_y = g·(P1 − P_y) [m³/s], g = Q_rated/ΔP_band: at rated flow the pressure stands ΔP_band
+/// above cracking.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct YieldValve {
+    /// Cracking pressure P_y [Pa].
+    pub cracking_pa: f64,
+    /// Flow gradient g [m³/(s·Pa)].
+    pub flow_gradient_m3_s_pa: f64,
+}
+
+/// How the chamber pressures are bounded.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum ChamberLimits {
+    /// Both held within [P_r, P_s]: the paper's Assumption 1, kept for its cylinder cases.
+    Clamped,
+    /// The physics of a locked chamber: it compresses with its oil and may rise above supply;
+    /// an anti-cavitation check valve refills each chamber from tank, so neither falls below
+    /// P_r; where a yield valve is fitted, it relieves the cap side above P_y; where the rod
+    /// side's line has a relief (a leg's rod side is not locked by a check valve: its line
+    /// relieves at the supply's setting), the rod side is held at or below it.
+    Physical {
+        /// The cap side's yield valve, if fitted.
+        yield_valve: Option<YieldValve>,
+        /// The rod side's relief pressure [Pa], if its line has one.
+        rod_relief_pa: Option<f64>,
+    },
+}
+
+impl ChamberLimits {
+    /// Bound the pressures after an explicit step; `c1` is that step's h·β/V1 [Pa/m³]. The
+    /// yield valve's relief is taken implicitly: P1 ← (P1 + c1·g·P_y)/(1 + c1·g), stable for any
+    /// step and exact for a linear characteristic over it.
+    #[inline(always)]
+    fn bound(&self, p: &CylinderParams, c1: f64, pressures: ChamberPressures) -> ChamberPressures {
+        match self {
+            Self::Clamped => pressures.clamped(p),
+            Self::Physical {
+                yield_valve,
+                rod_relief_pa,
+            } => {
+                let mut cap_pa = pressures.cap_pa;
+                if let Some(y) = yield_valve {
+                    if cap_pa > y.cracking_pa {
+                        let k = c1 * y.flow_gradient_m3_s_pa;
+                        cap_pa = (cap_pa + k * y.cracking_pa) / (1.0 + k);
+                    }
+                }
+                let rod_pa = match rod_relief_pa {
+                    Some(r) => pressures.rod_pa.min(*r),
+                    None => pressures.rod_pa,
+                };
+                ChamberPressures {
+                    cap_pa: cap_pa.max(p.return_pressure_pa),
+                    rod_pa: rod_pa.max(p.return_pressure_pa),
+                }
+            }
+        }
+    }
+}
+
 /// What every chamber sub-step of one interval shares, worked out once per interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChamberStep {
@@ -136,6 +198,8 @@ pub struct ChamberStep {
     pub lag_weight: f64,
     /// The orifice law's laminar region.
     pub laminar: LaminarRegion,
+    /// How the pressures are bounded ([`ChamberLimits::Clamped`] unless set).
+    pub limits: ChamberLimits,
 }
 
 impl ChamberStep {
@@ -148,14 +212,23 @@ impl ChamberStep {
             dt_bulk_modulus_pa_s: dt_s * p.bulk_modulus_pa,
             lag_weight: Valve::lag_weight(p, dt_s),
             laminar,
+            limits: ChamberLimits::Clamped,
         }
+    }
+
+    /// The same with the pressures bounded by `limits`.
+    #[inline]
+    pub fn with_limits(mut self, limits: ChamberLimits) -> Self {
+        self.limits = limits;
+        self
     }
 }
 
 /// One sub-step of `step.dt_s` of the valve and both chambers with the rod at `y_m` moving at
 /// `v_m_s`: the opening follows the saturated command `u_sat` with weight `step.lag_weight`
-/// ([`Valve::lag_weight`]), then the pressures take an explicit step of eq 3 and are held in
-/// [P_r, P_s]. Shared by the standalone plant and the engine-driven force element.
+/// ([`Valve::lag_weight`]), then the pressures take an explicit step of eq 3 and are bounded
+/// by `step.limits` (held in [P_r, P_s] for the paper's cases). Shared by the standalone plant
+/// and the engine-driven force element.
 ///
 /// The step is eq 3 as in [`pressure_rates_pa_s`], arranged for the chain of dependent
 /// operations from one sub-step to the next: with c_i = (h·β)/V_i and k = k_t·u_v,
@@ -189,9 +262,12 @@ pub fn substep_valve_and_chambers(
     let leak = p.leakage_m3_per_s_pa * (cap_pa - rod_pa);
     let cap_base = cap_pa - c1 * (p.piston_area_m2 * v_m_s + leak);
     let rod_base = rod_pa + c2 * (p.annulus_area_m2 * v_m_s + leak);
-    *pressures = ChamberPressures {
-        cap_pa: cap_base + (c1 * k) * r1,
-        rod_pa: rod_base - (c2 * k) * r2,
-    }
-    .clamped(p);
+    *pressures = step.limits.bound(
+        p,
+        c1,
+        ChamberPressures {
+            cap_pa: cap_base + (c1 * k) * r1,
+            rod_pa: rod_base - (c2 * k) * r2,
+        },
+    );
 }

@@ -8,8 +8,16 @@
 //! the mean over the sub-steps, so the impulse handed to the engine equals the one the chambers
 //! delivered.
 
-use super::chambers::{substep_valve_and_chambers, ChamberPressures, ChamberStep, Valve};
+use super::chambers::{
+    substep_valve_and_chambers, ChamberLimits, ChamberPressures, ChamberStep, Valve,
+};
 use super::params::CylinderParams;
+
+/// How far above cracking the cap pressure must stand for the yield valve to count as open
+/// [Pa]: its relief decays towards P_y without reaching it, and 0.05 MPa (at the default
+/// characteristic 0.25 % of the rated flow) separates a valve that is relieving from one
+/// that has reseated.
+pub const YIELD_OPEN_PA: f64 = 5e4;
 
 /// Valve and chamber state of one cylinder whose rod motion comes from outside.
 #[derive(Debug, Clone)]
@@ -20,6 +28,12 @@ pub struct CylinderForceElement {
     pub pressures: ChamberPressures,
     /// Valve opening [V].
     pub valve_opening_v: f64,
+    /// How the pressures are bounded.
+    pub limits: ChamberLimits,
+    /// Whether the yield valve was open (P1 above cracking) at the end of the last advance.
+    pub yielding: bool,
+    /// Oil the yield valve has let out since the element was made [m³].
+    pub relieved_m3: f64,
 }
 
 impl CylinderForceElement {
@@ -29,7 +43,17 @@ impl CylinderForceElement {
             params,
             pressures: ChamberPressures::balanced(&params, force_n),
             valve_opening_v: 0.0,
+            limits: ChamberLimits::Clamped,
+            yielding: false,
+            relieved_m3: 0.0,
         }
+    }
+
+    /// The same with its pressures bounded by `limits` (the face's legs and rams:
+    /// [`ChamberLimits::Physical`]).
+    pub fn with_limits(mut self, limits: ChamberLimits) -> Self {
+        self.limits = limits;
+        self
     }
 
     /// Hydraulic force now [N].
@@ -52,7 +76,11 @@ impl CylinderForceElement {
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         let u = Valve::saturate(&p, command_v);
-        let step = ChamberStep::new(&p, h, p.laminar_region());
+        let step = ChamberStep::new(&p, h, p.laminar_region()).with_limits(self.limits);
+        let yield_valve = match self.limits {
+            ChamberLimits::Physical { yield_valve, .. } => yield_valve,
+            ChamberLimits::Clamped => None,
+        };
         let mut sum_force = 0.0;
         for i in 0..n {
             let y = y_m + v_m_s * (i as f64 + 0.5) * h;
@@ -65,7 +93,15 @@ impl CylinderForceElement {
                 (&mut self.valve_opening_v, &mut self.pressures),
             );
             sum_force += self.pressures.force_n(&p);
+            if let Some(v) = yield_valve {
+                let over_pa = self.pressures.cap_pa - v.cracking_pa;
+                if over_pa > 0.0 {
+                    self.relieved_m3 += v.flow_gradient_m3_s_pa * over_pa * h;
+                }
+            }
         }
+        self.yielding =
+            yield_valve.is_some_and(|v| self.pressures.cap_pa > v.cracking_pa + YIELD_OPEN_PA);
         sum_force / n as f64
     }
 }

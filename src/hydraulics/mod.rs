@@ -7,7 +7,7 @@ pub mod force_element;
 pub mod orifice;
 pub mod params;
 
-pub use chambers::{ChamberPressures, Valve};
+pub use chambers::{ChamberLimits, ChamberPressures, Valve, YieldValve};
 pub use cylinder::{CylinderPlant, CylinderState};
 pub use force_element::CylinderForceElement;
 pub use params::CylinderParams;

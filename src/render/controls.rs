@@ -47,7 +47,7 @@ pub enum Action {
     ToggleController,
     /// A: start an advance sequence.
     StartAdvance,
-    /// V: material → tracking error → straightness colours.
+    /// V: material → tracking error → straightness → leg pressure colours.
     CycleColor,
     /// H.
     ToggleHelp,
@@ -64,7 +64,13 @@ pub enum ColorMode {
     TrackingError,
     /// Straightness offset: blue (behind) → white → red (ahead), ± [`STRAIGHTNESS_FULL_SCALE_M`].
     Straightness,
+    /// The higher leg pressure: green 0 → yellow → red ≥ [`LEG_PRESSURE_FULL_SCALE_PA`] (a
+    /// ZY3200-class leg's yield setting).
+    LegPressure,
 }
+
+/// Leg pressure shown fully red, Pa.
+pub const LEG_PRESSURE_FULL_SCALE_PA: f64 = 38.5e6;
 
 /// Tracking error shown fully red, m.
 pub const ERROR_FULL_SCALE_M: f64 = 0.005;
@@ -78,6 +84,7 @@ impl ColorMode {
             Self::Material => "material",
             Self::TrackingError => "tracking error",
             Self::Straightness => "straightness",
+            Self::LegPressure => "leg pressure",
         }
     }
 }
@@ -94,7 +101,10 @@ pub const HELP: &[(&str, &str)] = &[
     ("F", "follow the advance / selection"),
     ("C", "selected support: PI <-> ROC"),
     ("A", "start an advance sequence"),
-    ("V", "colour: material / tracking error / straightness"),
+    (
+        "V",
+        "colour: material / tracking error / straightness / leg pressure",
+    ),
     ("H", "this help"),
     ("Q / Esc", "quit"),
 ];
@@ -228,7 +238,8 @@ impl ViewState {
                 self.color_mode = match self.color_mode {
                     ColorMode::Material => ColorMode::TrackingError,
                     ColorMode::TrackingError => ColorMode::Straightness,
-                    ColorMode::Straightness => ColorMode::Material,
+                    ColorMode::Straightness => ColorMode::LegPressure,
+                    ColorMode::LegPressure => ColorMode::Material,
                 };
                 format!("colour by {}", self.color_mode.label())
             }
@@ -331,6 +342,9 @@ impl ViewState {
                 .map(|i| match (source.support_info(i), self.color_mode) {
                     (Some(s), ColorMode::TrackingError) => {
                         heat((s.error_m.abs() / ERROR_FULL_SCALE_M) as f32)
+                    }
+                    (Some(s), ColorMode::LegPressure) => {
+                        heat((s.leg_pressure_pa / LEG_PRESSURE_FULL_SCALE_PA) as f32)
                     }
                     (Some(s), _) => {
                         diverging((s.straightness_m / STRAIGHTNESS_FULL_SCALE_M) as f32)

@@ -368,6 +368,7 @@ impl SceneSource for DemoFace {
             command_v: (error_m / 0.01 * 10.0).clamp(-10.0, 10.0),
             error_m,
             straightness_m: f64::from(self.pose(i).base_x_m) - mean_base_x,
+            leg_pressure_pa: 20.0e6 + 4.0e6 * (0.25 * self.time_s + 0.35 * i as f64).sin(),
             controller: self.controllers[i],
         })
     }

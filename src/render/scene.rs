@@ -111,6 +111,8 @@ pub struct SupportInfo {
     pub error_m: f64,
     /// Offset of the support from the straight face line (along x), m.
     pub straightness_m: f64,
+    /// The higher of its two legs' cap pressures, Pa.
+    pub leg_pressure_pa: f64,
     /// Which controller drives it.
     pub controller: ControllerKind,
 }

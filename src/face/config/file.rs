@@ -184,6 +184,21 @@ pub(super) struct RoofSection {
     pub(super) height_m: f64,
     #[serde(default = "default_roof_friction")]
     pub(super) friction: f64,
+    #[serde(default)]
+    pub(super) convergence_mm_per_h: f64,
+    pub(super) weighting: Option<WeightingSection>,
+}
+
+/// `[roof.weighting]`: periodic weighting events (see [`crate::face::roof`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct WeightingSection {
+    pub(super) interval_s: f64,
+    pub(super) duration_s: f64,
+    pub(super) span_supports: usize,
+    pub(super) rate_mm_per_h: f64,
+    #[serde(default)]
+    pub(super) first_s: f64,
 }
 
 fn default_roof_height() -> f64 {
@@ -198,6 +213,8 @@ impl Default for RoofSection {
         Self {
             height_m: default_roof_height(),
             friction: default_roof_friction(),
+            convergence_mm_per_h: 0.0,
+            weighting: None,
         }
     }
 }
@@ -216,6 +233,22 @@ pub(super) struct LegsSection {
     pub(super) lower_distance_m: f64,
     #[serde(default = "default_leg_gain")]
     pub(super) valve_gain_m3_per_s_v_sqrt_pa: f64,
+    #[serde(default = "default_yield_pressure")]
+    pub(super) yield_pressure_pa: f64,
+    #[serde(default = "default_yield_flow")]
+    pub(super) yield_rated_flow_m3_s: f64,
+    #[serde(default = "default_yield_band")]
+    pub(super) yield_band_pa: f64,
+}
+
+fn default_yield_pressure() -> f64 {
+    38.5e6
+}
+fn default_yield_flow() -> f64 {
+    5e-4
+}
+fn default_yield_band() -> f64 {
+    2e6
 }
 
 fn default_set_pressure() -> f64 {
@@ -242,6 +275,9 @@ impl Default for LegsSection {
             lower_command_v: default_lower_command(),
             lower_distance_m: default_lower_distance(),
             valve_gain_m3_per_s_v_sqrt_pa: default_leg_gain(),
+            yield_pressure_pa: default_yield_pressure(),
+            yield_rated_flow_m3_s: default_yield_flow(),
+            yield_band_pa: default_yield_band(),
         }
     }
 }

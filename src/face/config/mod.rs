@@ -10,6 +10,7 @@ mod file;
 mod validate;
 
 use crate::hydraulics::CylinderParams;
+use crate::hydraulics::{ChamberLimits, YieldValve};
 use crate::scenario::{parse_toml, read_file, Checker, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
 
@@ -58,6 +59,21 @@ pub struct LegConfig {
     pub lower_command_v: f64,
     /// How far a lowering leg retracts [m].
     pub lower_distance_m: f64,
+    /// Each leg's yield valve on its cap side.
+    pub yield_valve: YieldValve,
+}
+
+impl LegConfig {
+    /// How a leg's chambers are bounded: physical, the cap side with its yield valve, the rod
+    /// side's line relieving at the supply pressure. (Held below it, a lowered leg's rod side
+    /// reached 32 MPa while its support was pulled, under the hanging canopy, and the uniform
+    /// face's aligned support line ended 1.08 mm off straight instead of 0.11 mm.)
+    pub fn limits(&self) -> ChamberLimits {
+        ChamberLimits::Physical {
+            yield_valve: Some(self.yield_valve),
+            rod_relief_pa: Some(self.params.supply_pressure_pa),
+        }
+    }
 }
 
 /// The advance sequence.
@@ -188,6 +204,10 @@ pub struct FaceScenario {
     pub roof_height_m: f64,
     /// Canopy–roof friction.
     pub roof_friction: f64,
+    /// Steady roof convergence [m/s] (0: a still roof).
+    pub roof_convergence_m_s: f64,
+    /// Periodic weighting of the roof.
+    pub roof_weighting: Option<crate::face::roof::WeightingConfig>,
     /// Legs.
     pub legs: LegConfig,
     /// Advance sequence.

@@ -3,6 +3,13 @@
 //! the rams as a standalone scenario, the ram disturbance [N, Hz] and the face alignment [m, s].
 //! The steps run in that order, so a file with several faults reports the same first one.
 
+use crate::face::roof::WeightingConfig;
+
+/// 1 mm/h in m/s.
+const MM_PER_H: f64 = 1e-3 / 3600.0;
+/// The fastest roof convergence a file may ask for [mm/h]: 10 mm/s, a rock burst's pace,
+/// far above a face's 1–100 mm/h, for tests that want a leg to yield in seconds.
+const MAX_CONVERGENCE_MM_PER_H: f64 = 36_000.0;
 use super::file::{
     AdvanceSection, AlignmentSection, DisturbanceSection, FaceFile, FloorSection, LegsSection,
 };
@@ -12,6 +19,7 @@ use super::{
     MAX_PHYSICS_DT_S, MAX_PHYSICS_STEPS, MAX_SUPPORTS, MIN_MOVE_DURATION_S, MIN_PHYSICS_DT_S,
 };
 use crate::face::world::{PAN_YAW_LIMIT_RAD, PITCH_M};
+use crate::hydraulics::YieldValve;
 use crate::scenario::file::{ReferenceSection, ScenarioFile};
 use crate::scenario::{
     name_or_stem, parse_toml, plant_params, Checker, Scenario, ScenarioError, MAX_DURATION_S,
@@ -67,6 +75,32 @@ impl FaceScenario {
             pan_friction: c.within("floor.pan_friction", raw.floor.pan_friction, 0.0, 1.5)?,
             roof_height_m: c.within("roof.height_m", raw.roof.height_m, 0.8, 1.8)?,
             roof_friction: c.within("roof.friction", raw.roof.friction, 0.0, 1.5)?,
+            roof_convergence_m_s: c.range(
+                "roof.convergence_mm_per_h",
+                raw.roof.convergence_mm_per_h,
+                0.0,
+                MAX_CONVERGENCE_MM_PER_H,
+            )? * MM_PER_H,
+            roof_weighting: match &raw.roof.weighting {
+                None => None,
+                Some(w) => Some(WeightingConfig {
+                    interval_s: c.within("roof.weighting.interval_s", w.interval_s, 1e-3, 1e6)?,
+                    duration_s: c.within("roof.weighting.duration_s", w.duration_s, 1e-3, 1e6)?,
+                    span_supports: c.count(
+                        "roof.weighting.span_supports",
+                        w.span_supports,
+                        1,
+                        raw.supports.max(1),
+                    )?,
+                    rate_m_s: c.range(
+                        "roof.weighting.rate_mm_per_h",
+                        w.rate_mm_per_h,
+                        0.0,
+                        MAX_CONVERGENCE_MM_PER_H,
+                    )? * MM_PER_H,
+                    first_s: c.range("roof.weighting.first_s", w.first_s, 0.0, 1e6)?,
+                }),
+            },
             legs,
             advance,
             disturbance,
@@ -157,6 +191,25 @@ fn legs(c: &Checker<'_>, l: &LegsSection) -> Result<LegConfig, ScenarioError> {
         set_command_v: c.within("legs.set_command_v", l.set_command_v, 0.0, 10.0)?,
         lower_command_v: -c.within("legs.lower_command_v", -l.lower_command_v, 0.0, 10.0)?,
         lower_distance_m: c.within("legs.lower_distance_m", l.lower_distance_m, 0.0, 0.5)?,
+        yield_valve: YieldValve {
+            cracking_pa: c.within(
+                "legs.yield_pressure_pa",
+                l.yield_pressure_pa,
+                l.set_pressure_pa,
+                100e6,
+            )?,
+            flow_gradient_m3_s_pa: c.within(
+                "legs.yield_rated_flow_m3_s",
+                l.yield_rated_flow_m3_s,
+                1e-6,
+                0.1,
+            )? / c.within(
+                "legs.yield_band_pa",
+                l.yield_band_pa,
+                1e4,
+                20e6,
+            )?,
+        },
     })
 }
 

@@ -13,7 +13,10 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 /// Leg stroke offset: the leg cylinder's y = q_leg + this (q_leg ∈ [−0.7, 0.3] m).
-const LEG_STROKE_OFFSET_M: f64 = 0.7;
+pub(super) const LEG_STROKE_OFFSET_M: f64 = 0.7;
+
+/// How fast a leg's chambers' stroke is drawn to the joint's [s].
+const LEG_STROKE_FOLLOW_S: f64 = 0.05;
 
 /// Draw each support's ram disturbance amplitude A_i [N] and phase φ_i [rad].
 pub fn draw_disturbance(cfg: &FaceScenario) -> Vec<(f64, f64)> {
@@ -80,6 +83,7 @@ impl FaceSim {
         let sub = self.cfg.hydraulic_substep_s;
         for i in 0..self.cfg.supports {
             if self.modes[i] == Mode::Frozen {
+                self.leg_chamber_q_m[i] = [None; 2];
                 continue;
             }
             self.face.reset_forces(i);
@@ -92,18 +96,24 @@ impl FaceSim {
             let s = self.face.supports[i].ram;
             s.apply(&mut self.face.world.bodies, &ram, f);
             if self.modes[i] != Mode::Full {
+                self.leg_chamber_q_m[i] = [None; 2];
                 continue;
             }
             let legs = self.leg_states(i);
             for k in 0..2 {
                 let u = self.leg_command_v[i][k];
-                let f = self.legs[i][k].advance(
-                    legs[k].q_m + LEG_STROKE_OFFSET_M,
-                    legs[k].v_m_s,
-                    u,
-                    dt,
-                    sub,
-                );
+                // The chambers follow the stroke the leg really makes: the solver's joint
+                // stabilisation moves the bodies by more than ∫ẏ dt (3 % of a locked leg's
+                // closure under a lowering roof), and a locked leg's pressure is its oil's
+                // compression, β·ΔV/V of that closure. The chambers' own stroke y_c is drawn
+                // towards the joint's q over LEG_STROKE_FOLLOW_S, ẏ_c = ẏ + (q − y_c)/τ: a
+                // correction of the drift that, unlike the last step's (q − q_prev)/Δt, adds no
+                // delay to the oil spring's force.
+                let q = legs[k].q_m;
+                let y_c = self.leg_chamber_q_m[i][k].unwrap_or(q);
+                let rate = legs[k].v_m_s + (q - y_c) / LEG_STROKE_FOLLOW_S;
+                self.leg_chamber_q_m[i][k] = Some(y_c + rate * dt);
+                let f = self.legs[i][k].advance(y_c + LEG_STROKE_OFFSET_M, rate, u, dt, sub);
                 let stroke = self.face.supports[i].legs[k];
                 stroke.apply(&mut self.face.world.bodies, &legs[k], f);
             }

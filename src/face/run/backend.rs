@@ -179,6 +179,7 @@ impl Backend for FaceSim {
     fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
         self.restarts.fill(None);
         self.record_ram_errors();
+        self.record_legs(period_s);
         self.apply_cylinder_forces(t_s);
         self.record_sync();
         let front = self.sequencer.front.sample(t_s + period_s);
@@ -186,6 +187,8 @@ impl Backend for FaceSim {
         let done = self.sequencer.cycles_done as f64 * step;
         self.face
             .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
+        let roof = &self.roof;
+        self.face.lower_roof(|i| roof.lowering_m(i, t_s + period_s));
         // the stroke rates before the step, then their change over it
         for i in 0..self.cfg.supports {
             self.ram_accel_m_s2[i] = self.ram_stroke(i).1;

@@ -2,8 +2,9 @@
 //! support's main pull (with its base travel [mm]), in its main push, and in the alignment's
 //! correction moves, reported apart; the synchronisation |e_i − e_j| [mm] of adjacent supports
 //! in the same main move (pulling together, or pushing together) as the steps go; the
-//! conveyor's and the supports' straightness [mm] at the end of each cycle; and the observer's
-//! view of a support.
+//! conveyor's and the supports' straightness [mm] at the end of each cycle; each leg's pressure
+//! over the cycle (set pressure reached, final pressure before lowering, time-weighted mean,
+//! yield-valve openings and time at yield); and the observer's view of a support.
 
 use super::FaceSim;
 use crate::face::cycle::{Phase, Sequencer};
@@ -42,6 +43,92 @@ pub struct TrackingMetrics {
     pub rms_error_mm: f64,
 }
 
+/// One leg's cap pressure over one cycle, as longwall engineers read it every shift.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct LegCycleMetrics {
+    /// The pressure when the leg last finished setting in the cycle [MPa] (`None`: it did not
+    /// set in this cycle).
+    pub set_pressure_mpa: Option<f64>,
+    /// The pressure just before the leg was lowered [MPa] (`None`: not lowered this cycle).
+    pub final_pressure_mpa: Option<f64>,
+    /// Time-weighted mean pressure over the cycle [MPa].
+    pub mean_pressure_mpa: f64,
+    /// Highest pressure [MPa].
+    pub max_pressure_mpa: f64,
+    /// How many times the yield valve opened.
+    pub yield_count: u32,
+    /// Time with the yield valve open [s].
+    pub yield_time_s: f64,
+}
+
+/// The legs of one support over one cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SupportLegMetrics {
+    /// Support index.
+    pub support: usize,
+    /// Left and right leg.
+    pub legs: [LegCycleMetrics; 2],
+}
+
+/// One leg's pressure record over the current cycle.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct LegAccumulator {
+    /// The metrics so far, the mean as ∫P dt [Pa·s] until [`Self::metrics`].
+    m: LegCycleMetrics,
+    /// ∫P dt [Pa·s].
+    pressure_time_pa_s: f64,
+    /// Time summed [s].
+    time_s: f64,
+    /// The yield valve was open at the last step.
+    yielding: bool,
+}
+
+impl LegAccumulator {
+    /// One step of `dt_s` [s] at cap pressure `cap_pa` [Pa], the yield valve open or not.
+    pub(super) fn add(&mut self, cap_pa: f64, yielding: bool, dt_s: f64) {
+        self.pressure_time_pa_s += cap_pa * dt_s;
+        self.time_s += dt_s;
+        self.m.max_pressure_mpa = self.m.max_pressure_mpa.max(cap_pa * 1e-6);
+        if yielding {
+            if !self.yielding {
+                self.m.yield_count += 1;
+            }
+            self.m.yield_time_s += dt_s;
+        }
+        self.yielding = yielding;
+    }
+
+    /// The leg finished setting at `cap_pa` [Pa].
+    pub(super) fn set_at(&mut self, cap_pa: f64) {
+        self.m.set_pressure_mpa = Some(cap_pa * 1e-6);
+    }
+
+    /// The leg is about to be lowered from `cap_pa` [Pa].
+    pub(super) fn lowered_from(&mut self, cap_pa: f64) {
+        self.m.final_pressure_mpa = Some(cap_pa * 1e-6);
+    }
+
+    /// The cycle's figures.
+    fn metrics(&self) -> LegCycleMetrics {
+        LegCycleMetrics {
+            mean_pressure_mpa: if self.time_s > 0.0 {
+                self.pressure_time_pa_s / self.time_s * 1e-6
+            } else {
+                0.0
+            },
+            ..self.m
+        }
+    }
+
+    /// A new cycle: the figures restart, the valve's state carries over.
+    fn restart(&mut self) {
+        *self = Self {
+            yielding: self.yielding,
+            ..Self::default()
+        };
+    }
+}
+
 /// Metrics of one cycle (one pass of the shearer).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CycleMetrics {
@@ -71,6 +158,8 @@ pub struct CycleMetrics {
     pub support_offsets_mm: Vec<f64>,
     /// Each pan's offset from the least-squares conveyor line [mm].
     pub pan_offsets_mm: Vec<f64>,
+    /// Every support's leg pressures over the cycle.
+    pub legs: Vec<SupportLegMetrics>,
 }
 
 /// Everything `metrics.json` holds for a face run.
@@ -113,6 +202,8 @@ pub struct SupportSample {
     pub ram_error_m: f64,
     /// Mean leg cap pressure [Pa].
     pub leg_cap_pa: f64,
+    /// Each leg's cap pressure (left, right) [Pa].
+    pub leg_caps_pa: [f64; 2],
     /// Base centre x (towards the coal) [m].
     pub base_x_m: f64,
     /// Pan centre x [m].
@@ -219,6 +310,27 @@ impl SyncStats {
 }
 
 impl FaceSim {
+    /// The **record** phase for the legs, before this step's forces: a support that has just
+    /// finished setting records its legs' set pressure, one that has just begun lowering their
+    /// pressure before it; every leg's pressure and yield valve over the step of `dt_s`.
+    pub(super) fn record_legs(&mut self, dt_s: f64) {
+        for i in 0..self.cfg.supports {
+            let phase = self.cycles[i].phase;
+            let was = std::mem::replace(&mut self.leg_phases[i], phase);
+            for k in 0..2 {
+                let e = &self.legs[i][k];
+                let acc = &mut self.leg_stats[i][k];
+                if was == Phase::Setting && phase != Phase::Setting {
+                    acc.set_at(e.pressures.cap_pa);
+                }
+                if was != Phase::Lowering && phase == Phase::Lowering {
+                    acc.lowered_from(e.pressures.cap_pa);
+                }
+                acc.add(e.pressures.cap_pa, e.yielding, dt_s);
+            }
+        }
+    }
+
     pub(super) fn finish_cycle(&mut self, t_s: f64) {
         let (bases, pans) = self.lines();
         let pulls: Vec<MoveMetrics> = self
@@ -262,7 +374,11 @@ impl FaceSim {
             supports: straightness(&bases),
             support_offsets_mm: lsq_offsets_m(&bases).iter().map(|x| x * 1e3).collect(),
             pan_offsets_mm: lsq_offsets_m(&pans).iter().map(|x| x * 1e3).collect(),
+            legs: (0..self.cfg.supports).map(|i| self.leg_record(i)).collect(),
         });
+        for l in self.leg_stats.iter_mut().flatten() {
+            l.restart();
+        }
         self.sequencer.cycles_done += 1;
         self.sync = SyncStats::default();
         self.push_sync = SyncStats::default();
@@ -280,6 +396,15 @@ impl FaceSim {
             let done = self.sequencer.cycles_done;
             self.sequencer = Sequencer::new(&self.cfg.advance, t_s, first_y - 0.5 * PITCH_M);
             self.sequencer.cycles_done = done;
+        }
+    }
+
+    /// Support `i`'s leg record of the cycle under way.
+    pub fn leg_record(&self, i: usize) -> SupportLegMetrics {
+        let l = &self.leg_stats[i];
+        SupportLegMetrics {
+            support: i,
+            legs: [l[0].metrics(), l[1].metrics()],
         }
     }
 

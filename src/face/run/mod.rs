@@ -29,7 +29,7 @@ use super::statics::GRAVITY_M_S2;
 use super::world::{build, FaceWorld, PITCH_M};
 use crate::backend::Readings;
 use crate::control::{ControlGroup, Controller};
-use crate::hydraulics::CylinderForceElement;
+use crate::hydraulics::{ChamberLimits, CylinderForceElement};
 use crate::reference::ReferenceSample;
 use crate::sim::noise::PositionSensor;
 use crate::twin::TwinError;
@@ -38,8 +38,11 @@ use rand::SeedableRng;
 
 pub use actuation::draw_disturbance;
 pub use grip::draw_friction;
-pub use metrics::{CycleMetrics, FaceMetrics, MoveMetrics, SupportSample, TrackingMetrics};
-use metrics::{PullAccumulator, SyncStats, TrackingAccumulator};
+pub use metrics::{
+    CycleMetrics, FaceMetrics, LegCycleMetrics, MoveMetrics, SupportLegMetrics, SupportSample,
+    TrackingMetrics,
+};
+use metrics::{LegAccumulator, PullAccumulator, SyncStats, TrackingAccumulator};
 use modes::Mode;
 
 /// Time a ram is held after its reference ends before the next phase [s].
@@ -61,6 +64,12 @@ enum RamDriver {
         lowered: bool,
     },
 }
+
+/// How the rams' chambers are bounded: still within [P_r, P_s]. Without that clamp a push's rod
+/// side reached 44 MPa (the chain drags the pan ahead of its ram) and the uniform face's aligned
+/// support line ended 1.08 mm off straight instead of 0.11 mm; the rams' port relief valves
+/// that would bound them are not modelled yet.
+const RAM_LIMITS: ChamberLimits = ChamberLimits::Clamped;
 
 /// The running face.
 pub struct FaceSim {
@@ -106,6 +115,12 @@ pub struct FaceSim {
     push_stats: Vec<TrackingAccumulator>,
     /// Each support's correction moves.
     correction_stats: Vec<TrackingAccumulator>,
+    /// Each leg's stroke as its chambers see it [m] (`None`: not simulated at the last step).
+    leg_chamber_q_m: Vec<[Option<f64>; 2]>,
+    /// Each support's legs' pressure record over the cycle.
+    leg_stats: Vec<[LegAccumulator; 2]>,
+    /// Each support's phase at the last leg record.
+    leg_phases: Vec<Phase>,
     push_sync: SyncStats,
     events: Vec<String>,
     done: bool,
@@ -125,6 +140,8 @@ pub struct FaceSim {
     alignment_home: Vec<(f64, f64)>,
     /// The alignment survey's noise.
     survey_rng: StdRng,
+    /// How the roof comes down.
+    pub roof: crate::face::roof::RoofMotion,
 }
 
 /// A ram move that starts this step.
@@ -153,12 +170,14 @@ impl FaceSim {
         let n = cfg.supports;
         let legs = (0..n)
             .map(|_| {
-                face.leg_static_load_n
-                    .map(|load_n| CylinderForceElement::new(cfg.legs.params, load_n))
+                face.leg_static_load_n.map(|load_n| {
+                    CylinderForceElement::new(cfg.legs.params, load_n)
+                        .with_limits(cfg.legs.limits())
+                })
             })
             .collect();
         let rams = (0..n)
-            .map(|_| CylinderForceElement::new(cfg.rams.plant, 0.0))
+            .map(|_| CylinderForceElement::new(cfg.rams.plant, 0.0).with_limits(RAM_LIMITS))
             .collect();
         let controllers = cfg.rams.build_controllers();
         let sensors = (0..n)
@@ -204,6 +223,9 @@ impl FaceSim {
             sync: SyncStats::default(),
             push_stats: vec![TrackingAccumulator::default(); n],
             correction_stats: vec![TrackingAccumulator::default(); n],
+            leg_stats: vec![[LegAccumulator::default(); 2]; n],
+            leg_chamber_q_m: vec![[None; 2]; n],
+            leg_phases: vec![Phase::Setting; n],
             push_sync: SyncStats::default(),
             events: Vec::new(),
             done: false,
@@ -216,6 +238,13 @@ impl FaceSim {
             drivers: vec![RamDriver::Face; n],
             alignment_home,
             survey_rng: StdRng::seed_from_u64(cfg.seed ^ 0xA11C_0FACE),
+            roof: crate::face::roof::RoofMotion::new(
+                cfg.roof_convergence_m_s,
+                cfg.roof_weighting,
+                cfg.supports,
+                cfg.max_duration_s,
+                cfg.seed,
+            ),
             face,
             cfg,
         })
@@ -300,6 +329,13 @@ impl FaceSim {
         (r.q_m, r.v_m_s)
     }
 
+    /// Support `i`'s leg `k`: its cylinder stroke y [m] (0 = closed), its chamber pressures
+    /// and its force element (the yield valve's state and the oil it let out).
+    pub fn leg(&self, i: usize, k: usize) -> (f64, &CylinderForceElement) {
+        let q_m = self.leg_states(i)[k].q_m;
+        (q_m + actuation::LEG_STROKE_OFFSET_M, &self.legs[i][k])
+    }
+
     /// Ram `i`'s chamber pressures.
     pub fn ram_pressures(&self, i: usize) -> crate::hydraulics::ChamberPressures {
         self.rams[i].pressures
@@ -348,6 +384,10 @@ impl FaceSim {
             ram_command_v: self.ram_command_v[i],
             ram_error_m: self.ram_error_m[i],
             leg_cap_pa: 0.5 * (self.legs[i][0].pressures.cap_pa + self.legs[i][1].pressures.cap_pa),
+            leg_caps_pa: [
+                self.legs[i][0].pressures.cap_pa,
+                self.legs[i][1].pressures.cap_pa,
+            ],
             base_x_m: f64::from(b[s.base].translation().x),
             pan_x_m: f64::from(b[s.pan].translation().x),
         }

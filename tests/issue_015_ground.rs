@@ -1,0 +1,162 @@
+//! The ground the face stands on: the legs' locked chambers compress with their oil and their
+//! yield valves relieve them, under a roof that comes down.
+//!
+//! - A force element closing at a constant rate with its valve shut: its cap pressure follows
+//!   β·ln(V0/V) (the closed chamber's oil spring) past the supply pressure, then holds at the
+//!   yield valve's P_y + Q/g; the rod side stays at or above tank pressure.
+//! - On the twin: a set support under a roof converging at 10 mm/s (a rock burst's pace, so that
+//!   the test takes seconds): each locked leg's pressure rises as β·ΔV/V of its own closure
+//!   predicts (within 2 %), its yield valve opens at the setting and holds the pressure within
+//!   its band, no chamber falls below P_r, and the cycle's leg record counts the yield.
+
+use facetwin::face::{FaceScenario, FaceSim};
+use facetwin::hydraulics::{
+    ChamberLimits, ChamberPressures, CylinderForceElement, CylinderParams, YieldValve,
+};
+use std::path::{Path, PathBuf};
+
+fn asset(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+#[test]
+fn a_closing_locked_chamber_is_an_oil_spring_until_its_yield_valve_opens() {
+    let mut p = CylinderParams::simulation();
+    p.leakage_m3_per_s_pa = 0.0;
+    let valve = YieldValve {
+        cracking_pa: 38.5e6,
+        flow_gradient_m3_s_pa: 5e-4 / 2e6,
+    };
+    let mut e = CylinderForceElement::new(p, 0.0).with_limits(ChamberLimits::Physical {
+        yield_valve: Some(valve),
+        rod_relief_pa: None,
+    });
+    e.pressures = ChamberPressures {
+        cap_pa: 20e6,
+        rod_pa: p.return_pressure_pa,
+    };
+    let (y0, v) = (0.5, -0.004);
+    let dt = 1e-3;
+    let mut y = y0;
+    let mut worst_spring = 0.0f64;
+    let mut above_supply = false;
+    let mut open_s = 0.0;
+    for _ in 0..20_000 {
+        e.advance(y, v, 0.0, dt, 1e-5);
+        y += v * dt;
+        let p1 = e.pressures.cap_pa;
+        if p1 > valve.cracking_pa {
+            open_s += dt;
+        }
+        assert!(
+            e.pressures.rod_pa >= p.return_pressure_pa,
+            "rod side {}",
+            e.pressures.rod_pa
+        );
+        if p1 < valve.cracking_pa - 0.5e6 {
+            // closed: dP1 = −β·A1·dy/V1  ⇒  P1 − P0 = β·ln(V1(y0)/V1(y))
+            let want = 20e6 + p.bulk_modulus_pa * (p.cap_volume_m3(y0) / p.cap_volume_m3(y)).ln();
+            worst_spring = worst_spring.max(((p1 - want) / (want - 20e6)).abs());
+            above_supply |= p1 > p.supply_pressure_pa;
+        }
+    }
+    assert!(
+        above_supply,
+        "the locked chamber never passed the supply pressure"
+    );
+    assert!(worst_spring < 1e-3, "oil spring off by {worst_spring}");
+    // relieving the closure's flow A1·|v|: P1 = P_y + A1·|v|/g, within the 2 MPa band
+    let q = p.piston_area_m2 * v.abs();
+    let want = valve.cracking_pa + q / valve.flow_gradient_m3_s_pa;
+    let p1 = e.pressures.cap_pa;
+    assert!(
+        (p1 - want).abs() < 1e-3 * want,
+        "yielding at {p1} Pa, want {want}"
+    );
+    assert!(p1 <= valve.cracking_pa + 2e6);
+    assert!(e.yielding);
+    // what the valve let out is what the rod displaced while it was open, less the little the
+    // rise through the band compressed (within 3 %)
+    let displaced = q * open_s;
+    assert!(
+        (e.relieved_m3 - displaced).abs() < 0.03 * displaced,
+        "relieved {} m³, displaced {displaced} m³",
+        e.relieved_m3
+    );
+}
+
+/// The small face of the study tests, its roof converging at `mm_per_h`, the sequence held off
+/// for `settle_s` so that every support stands set.
+fn standing_face(mm_per_h: f64, settle_s: f64) -> FaceSim {
+    let text = std::fs::read_to_string(asset("tests/fixtures/face-small.toml"))
+        .expect("face-small.toml")
+        .replace("settle_s = 0.5", &format!("settle_s = {settle_s}"))
+        .replace(
+            "[floor]",
+            &format!("[roof]\nconvergence_mm_per_h = {mm_per_h}\n\n[floor]"),
+        );
+    let cfg =
+        FaceScenario::from_toml(&text, &asset("tests/fixtures/face-small.toml")).expect("face");
+    FaceSim::new(cfg).expect("face builds")
+}
+
+#[test]
+fn a_set_leg_under_a_lowering_roof_compresses_then_yields() {
+    let mut sim = standing_face(36_000.0, 30.0);
+    // support 1 driven from outside with its ram idle: always simulated, legs set and locked
+    sim.drive_externally(1, false);
+    let p_r = sim.cfg.legs.params.return_pressure_pa;
+    let beta = sim.cfg.legs.params.bulk_modulus_pa;
+    let p_y = sim.cfg.legs.yield_valve.cracking_pa;
+    let mut locked: [Option<(f64, f64)>; 2] = [None; 2];
+    let mut worst_spring = 0.0f64;
+    let mut peak = [0.0f64; 2];
+    while sim.time_s() < 12.0 {
+        sim.step();
+        for k in 0..2 {
+            let (y, e) = sim.leg(1, k);
+            let params = e.params;
+            assert!(e.pressures.cap_pa >= p_r && e.pressures.rod_pa >= p_r);
+            let p1 = e.pressures.cap_pa;
+            peak[k] = peak[k].max(p1);
+            let set = sim.cycles[1].phase != facetwin::face::cycle::Phase::Setting;
+            match locked[k] {
+                None if set && sim.time_s() > 1.0 => locked[k] = Some((y, p1)),
+                Some((y0, p0)) if p1 < p_y - 1e6 && p1 - p0 > 2e6 => {
+                    // ΔP = β·ΔV/V of the leg's own closure (the mean volume over it)
+                    let (v0, v1) = (params.cap_volume_m3(y0), params.cap_volume_m3(y));
+                    let want = beta * (v0 - v1) / (0.5 * (v0 + v1));
+                    worst_spring = worst_spring.max(((p1 - p0) - want).abs() / want);
+                }
+                _ => {}
+            }
+        }
+    }
+    assert!(locked.iter().all(Option::is_some), "the legs never locked");
+    assert!(
+        worst_spring < 0.02,
+        "pressure rise off β·ΔV/V by {worst_spring}"
+    );
+    let record = sim.leg_record(1);
+    for (k, (r, peak)) in record.legs.iter().zip(peak).enumerate() {
+        let (_, e) = sim.leg(1, k);
+        assert!(
+            e.yielding,
+            "leg {k} at {} Pa is not yielding",
+            e.pressures.cap_pa
+        );
+        let set = r.set_pressure_mpa.expect("set");
+        assert!((set - 20.0).abs() < 1.0, "set at {set} MPa");
+        assert_eq!(r.final_pressure_mpa, None, "never lowered");
+        assert_eq!(r.yield_count, 1, "leg {k}: {r:?}");
+        assert!(
+            r.yield_time_s > 0.5 && r.max_pressure_mpa * 1e6 <= p_y + 2e6,
+            "{r:?}"
+        );
+        assert!(r.mean_pressure_mpa > set && r.mean_pressure_mpa < r.max_pressure_mpa);
+        assert!(
+            peak >= p_y && peak <= p_y + 2e6,
+            "leg {k} peaked at {peak} Pa (yield {p_y})"
+        );
+    }
+}
