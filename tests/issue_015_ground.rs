@@ -160,3 +160,108 @@ fn a_set_leg_under_a_lowering_roof_compresses_then_yields() {
         );
     }
 }
+
+/// The small face with `floor` (a `[floor.profile]` table) and `settle_s`, its files in `dir`.
+fn face_on(dir: &Path, floor: &str, settle_s: f64) -> FaceScenario {
+    let text = std::fs::read_to_string(asset("tests/fixtures/face-small.toml"))
+        .expect("face-small.toml")
+        .replace("settle_s = 0.5", &format!("settle_s = {settle_s}"))
+        .replace("[floor]", &format!("{floor}\n\n[floor]"));
+    let path = dir.join("face.toml");
+    std::fs::write(&path, &text).expect("write face");
+    FaceScenario::load(&path).expect("face")
+}
+
+/// A support on a surveyed plane dipping 2° towards the coal, set and idle for a minute:
+/// its base does not move (at most 0.1 mm), held by its grip in the floor's plane.
+#[test]
+fn a_support_on_a_two_degree_slope_stands_still() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let slope = 2f64.to_radians().tan();
+    let mut csv = String::from("x_m,y_m,z_m\n");
+    for j in -6..=6 {
+        for i in -10..=20 {
+            let (x, y) = (f64::from(i), 2.0 * f64::from(j));
+            csv.push_str(&format!("{x},{y},{}\n", -slope * x));
+        }
+    }
+    std::fs::write(dir.path().join("plane.csv"), csv).expect("survey");
+    let cfg = face_on(
+        dir.path(),
+        "[floor.profile]\nkind = \"survey\"\nsurvey = \"plane.csv\"",
+        90.0,
+    );
+    let mut sim = FaceSim::new(cfg).expect("face");
+    sim.drive_externally(1, false);
+    let base = sim.face.supports[1].base;
+    let at = |sim: &FaceSim| {
+        let p = sim.face.world.bodies[base].translation();
+        [f64::from(p.x), f64::from(p.y), f64::from(p.z)]
+    };
+    while sim.time_s() < 5.0 {
+        sim.step();
+    }
+    let start = at(&sim);
+    // the base lies on the slope
+    let tilt = sim.face.world.bodies[base].rotation() * glam::Vec3::Z;
+    assert!(
+        (f64::from(tilt.x) - slope).abs() < 0.005,
+        "base normal {tilt:?}"
+    );
+    while sim.time_s() < 65.0 {
+        sim.step();
+    }
+    let end = at(&sim);
+    let drift = (0..3)
+        .map(|k| (end[k] - start[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(drift <= 1e-4, "the base moved {} mm in 60 s", drift * 1e3);
+}
+
+/// A face on a seeded undulating floor (rolls of ±0.15 m over 30 m along and 60 m across)
+/// advances a full cycle, stable: every base pulled its step, the pans follow the floor (each
+/// within 10 mm of the height above the floor a pan has on a flat one) and the conveyor's
+/// vertical profile is reported.
+#[test]
+fn a_face_on_an_undulating_floor_runs_a_full_cycle() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let cfg = face_on(
+        dir.path(),
+        "[floor.profile]\nkind = \"random\"\namplitude_m = 0.15\nwavelength_along_m = 30.0\nwavelength_across_m = 60.0",
+        0.5,
+    );
+    let floor = cfg.floor_profile.clone();
+    let flat_pan_z = {
+        let flat = FaceSim::new(face_on(dir.path(), "", 0.5)).expect("flat face");
+        f64::from(
+            flat.face.world.bodies[flat.face.supports[0].pan]
+                .translation()
+                .z,
+        )
+    };
+    let mut sim = FaceSim::new(cfg).expect("face");
+    while !sim.finished() && sim.time_s() < 120.0 {
+        sim.step();
+    }
+    let m = sim.metrics();
+    assert!(m.stable, "{:?}", m.events);
+    let c = &m.cycles[0];
+    assert_eq!(c.pulls.len(), 4);
+    for p in &c.pulls {
+        assert!((p.base_travel_mm - 200.0).abs() < 15.0, "{p:?}");
+    }
+    for s in &sim.face.supports {
+        let p = sim.face.world.bodies[s.pan].translation();
+        let above = f64::from(p.z) - floor.height_m(f64::from(p.x), s.y_m);
+        assert!(
+            (above - flat_pan_z).abs() < 0.01,
+            "pan {above} m above the floor, flat {flat_pan_z}"
+        );
+    }
+    assert!(
+        c.conveyor_vertical.head_tail_max_mm > 1.0,
+        "{:?}",
+        c.conveyor_vertical
+    );
+}

@@ -4,6 +4,7 @@
 
 pub mod config;
 pub mod cycle;
+pub mod floor;
 pub mod output;
 pub mod report;
 pub mod rerun_log;

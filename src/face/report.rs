@@ -63,6 +63,14 @@ pub fn summary(m: &FaceMetrics) -> String {
             c.supports.lsq_max_mm,
             c.supports.lsq_rms_mm
         );
+        let v = &c.conveyor_vertical;
+        if v.head_tail_max_mm > 0.0 {
+            let _ = writeln!(
+                s,
+                "  conveyor, vertical   {:>8.2} / {:<8.2}      {:>8.2} / {:<8.2}",
+                v.head_tail_max_mm, v.head_tail_rms_mm, v.lsq_max_mm, v.lsq_rms_mm
+            );
+        }
     }
     for e in &m.events {
         let _ = writeln!(s, "event: {e}");

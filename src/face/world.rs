@@ -9,6 +9,7 @@
 //! was pushed).
 
 use super::config::FaceScenario;
+use super::floor::FloorProfile;
 use crate::twin::{instantiate, load_model, Instanced, TwinError};
 use rapier3d::prelude::*;
 
@@ -135,6 +136,8 @@ pub struct FaceWorld {
     frozen_since_step: bool,
     /// The roof above each support, where the roof moves (else one fixed plane, none here).
     pub roof: Vec<RoofSlab>,
+    /// The floor the face stands on.
+    pub floor: FloorProfile,
 }
 
 /// The roof above one support: a kinematic slab [`FaceWorld::lower_roof`] moves down.
@@ -243,16 +246,22 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters = integration_parameters(cfg.physics_dt_s, 4);
-    let moving_roof = cfg.roof_convergence_m_s > 0.0 || cfg.roof_weighting.is_some();
-    add_floor_and_roof(&mut world, cfg, !moving_roof);
+    let flat = cfg.floor_profile.is_flat();
+    // a roof that moves, or follows an uneven floor, is one slab per support
+    let slab_roof = cfg.roof_convergence_m_s > 0.0 || cfg.roof_weighting.is_some() || !flat;
+    if flat {
+        add_floor_and_roof(&mut world, cfg, !slab_roof);
+    } else {
+        add_height_field(&mut world, cfg);
+    }
     let n = cfg.supports;
     // the ram starts extended by one step plus its reserve (the conveyor was pushed)
     let step = (cfg.advance.step_m + cfg.advance.ram_reserve_m) as f32;
     let supports = (0..n)
         .map(|i| build_support(&mut world, cfg, &models, i, friction[i], step))
         .collect::<Result<Vec<_>, _>>()?;
-    let drive_frames = chain_conveyor(&mut world, &supports, step);
-    let roof = if moving_roof {
+    let drive_frames = chain_conveyor(&mut world, cfg, &supports, step);
+    let roof = if slab_roof {
         supports
             .iter()
             .map(|s| add_roof_slab(&mut world, cfg, s.y_m))
@@ -262,6 +271,7 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     };
     Ok(FaceWorld {
         roof,
+        floor: cfg.floor_profile.clone(),
         world,
         supports,
         drive_frames,
@@ -297,16 +307,91 @@ fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario, still_roof: 
     }
 }
 
+/// The x range the floor's height field covers [m] (30 cycles of a 0.6 m step and more
+/// either way of the face line) and its cell size [m].
+const FLOOR_X_RANGE_M: (f64, f64) = (-20.0, 40.0);
+const FLOOR_CELL_M: f64 = 0.5;
+
+/// An uneven floor: a rapier height field over the face (μ = 1; each base's own friction
+/// multiplies it). Rapier's height field lies in its local x–z plane with heights along y;
+/// turned +90° about x, local y is world z and local z is world −y.
+fn add_height_field(world: &mut PhysicsWorld, cfg: &FaceScenario) {
+    let half_face_m = 0.5 * PITCH_M * cfg.supports as f64 + 10.0;
+    let (x0, x1) = FLOOR_X_RANGE_M;
+    let nx = ((x1 - x0) / FLOOR_CELL_M).ceil() as usize + 1;
+    let ny = ((2.0 * half_face_m) / FLOOR_CELL_M).ceil() as usize + 1;
+    let (size_x, size_y) = (
+        (nx - 1) as f64 * FLOOR_CELL_M,
+        (ny - 1) as f64 * FLOOR_CELL_M,
+    );
+    let (cx, cy) = (x0 + 0.5 * size_x, 0.0);
+    // row i runs along local z (world y = cy + size_y/2 − i·cell), column j along x
+    let mut heights = rapier3d::parry::utils::Array2::repeat(ny, nx, 0.0f32);
+    for i in 0..ny {
+        for j in 0..nx {
+            let x = cx - 0.5 * size_x + j as f64 * FLOOR_CELL_M;
+            let y = cy + 0.5 * size_y - i as f64 * FLOOR_CELL_M;
+            heights[(i, j)] = cfg.floor_profile.height_m(x, y) as f32;
+        }
+    }
+    let ground = world.insert_body(RigidBodyBuilder::fixed());
+    world.colliders.insert_with_parent(
+        ColliderBuilder::new(SharedShape::heightfield(
+            heights,
+            Vector::new(size_x as f32, 1.0, size_y as f32),
+        ))
+        .position(Pose::from_parts(
+            Vector::new(cx as f32, cy as f32, 0.0),
+            glam::Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+        ))
+        .friction(1.0)
+        .friction_combine_rule(CoefficientCombineRule::Multiply)
+        .restitution(0.0),
+        ground,
+        &mut world.bodies,
+    );
+}
+
+/// Where a support at y is built: its root at the floor under x = 0, turned to the floor's
+/// normal there, raised so that no point of its footprint (x in [−1.6, 1.6] m) is below the
+/// floor.
+fn support_root(f: &FloorProfile, x_m: f64, y_m: f64) -> Pose {
+    if f.is_flat() {
+        return Pose::from_translation(Vector::new(x_m as f32, y_m as f32, 0.0));
+    }
+    let n = f.normal(x_m, y_m);
+    let (h0, slope_x) = (f.height_m(x_m, y_m), -n[0] / n[2]);
+    let lift = [-1.6, -0.8, 0.8, 1.6]
+        .iter()
+        .map(|dx| f.height_m(x_m + dx, y_m) - (h0 + slope_x * dx))
+        .fold(0.0, f64::max);
+    Pose::from_parts(
+        Vector::new(x_m as f32, y_m as f32, (h0 + lift) as f32),
+        glam::Quat::from_rotation_arc(
+            Vector::Z,
+            Vector::new(n[0] as f32, n[1] as f32, n[2] as f32),
+        ),
+    )
+}
+
 /// The roof above the support at `y_m`: a kinematic slab one pitch wide whose underside is
-/// the roof plane.
+/// the roof: the seam height (and its variation) above the floor at the support, turned as the
+/// floor is there.
 fn add_roof_slab(world: &mut PhysicsWorld, cfg: &FaceScenario, y_m: f64) -> RoofSlab {
-    let z0_m = cfg.roof_height_m + ROOF_SLAB_HALF_Z_M;
+    let f = &cfg.floor_profile;
+    let under = support_root(&cfg.floor_profile, 0.0, y_m);
+    let up = under.rotation * Vector::Z;
+    let seam_m = cfg.roof_height_m + f.seam_offset_m(y_m);
+    let centre = f.height_m(0.0, y_m) as f32 + (seam_m + ROOF_SLAB_HALF_Z_M) as f32 * up.z;
+    let z0_m = f64::from(centre);
     let body = world.insert_body(
-        RigidBodyBuilder::kinematic_position_based().translation(Vector::new(
-            0.0,
-            y_m as f32,
-            z0_m as f32,
-        )),
+        RigidBodyBuilder::kinematic_position_based()
+            .translation(Vector::new(
+                (seam_m + ROOF_SLAB_HALF_Z_M) as f32 * up.x,
+                y_m as f32 + (seam_m + ROOF_SLAB_HALF_Z_M) as f32 * up.y,
+                z0_m as f32,
+            ))
+            .rotation(under.rotation.to_scaled_axis()),
     );
     world.colliders.insert_with_parent(
         ColliderBuilder::cuboid(
@@ -346,7 +431,7 @@ fn build_support(
         Group::GROUP_3
     };
     let groups = crate::twin::self_excluding_groups(member);
-    let root = Pose::from_translation(Vector::new(0.0, y as f32, 0.0));
+    let root = support_root(&cfg.floor_profile, 0.0, y);
     let inst = instantiate(
         &models.support,
         root,
@@ -355,15 +440,16 @@ fn build_support(
         &mut world.colliders,
         &mut world.impulse_joints,
     )?;
-    // Start with the ram extended: the rod and what hangs on it move ahead.
+    // Start with the ram extended: the rod and what hangs on it move ahead, along the base.
+    let ahead = root.rotation * Vector::new(step, 0.0, 0.0);
     for name in ["ram_rod", "push_bar"] {
         let h = link(&inst, name, surl)?;
         let b = &mut world.bodies[h];
         let mut p = *b.position();
-        p.translation.x += step;
+        p.translation += ahead;
         b.set_position(p, true);
     }
-    let pan_root = Pose::from_translation(Vector::new(PAN_OFFSET_M as f32 + step, y as f32, 0.0));
+    let pan_root = support_root(&cfg.floor_profile, PAN_OFFSET_M + f64::from(step), y);
     let pan_inst = instantiate(
         &models.pan,
         pan_root,
@@ -492,6 +578,7 @@ fn add_grip(world: &mut PhysicsWorld, base: RigidBodyHandle) -> ImpulseJointHand
 /// The pans chained to each other and to the drive frames at the gate ends; the frames.
 fn chain_conveyor(
     world: &mut PhysicsWorld,
+    cfg: &FaceScenario,
     supports: &[SupportBodies],
     step: f32,
 ) -> [DriveFrame; 2] {
@@ -517,12 +604,11 @@ fn chain_conveyor(
     let y_head = supports[0].y_m - PITCH_M;
     let y_tail = supports[n - 1].y_m + PITCH_M;
     let frame = |world: &mut PhysicsWorld, y: f64| {
+        let at = support_root(&cfg.floor_profile, pan_x, y);
         world.insert_body(
-            RigidBodyBuilder::kinematic_position_based().translation(Vector::new(
-                pan_x as f32,
-                y as f32,
-                0.0,
-            )),
+            RigidBodyBuilder::kinematic_position_based()
+                .translation(at.translation)
+                .rotation(at.rotation.to_scaled_axis()),
         )
     };
     let head = frame(world, y_head);
@@ -691,8 +777,15 @@ impl FaceWorld {
     pub fn move_drive_frames(&mut self, advance_m: impl Fn(f64) -> f64) {
         for f in self.drive_frames {
             let b = &mut self.world.bodies[f.body];
-            let mut p = *b.position();
-            p.translation.x = (f.x0_m + advance_m(f.y_m)) as f32;
+            let x_m = f.x0_m + advance_m(f.y_m);
+            let p = if self.floor.is_flat() {
+                let mut p = *b.position();
+                p.translation.x = x_m as f32;
+                p
+            } else {
+                // on an uneven floor the frame rides on it
+                support_root(&self.floor, x_m, f.y_m)
+            };
             b.set_next_kinematic_position(p);
         }
     }

@@ -156,6 +156,27 @@ pub(super) struct FloorSection {
     pub(super) distribution: String,
     #[serde(default = "default_mu")]
     pub(super) pan_friction: f64,
+    pub(super) profile: Option<ProfileSection>,
+}
+
+/// `[floor.profile]`: the floor's shape (see [`crate::face::floor`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ProfileSection {
+    /// "flat", "random" or "survey".
+    pub(super) kind: String,
+    #[serde(default)]
+    pub(super) amplitude_m: f64,
+    #[serde(default = "default_wavelength")]
+    pub(super) wavelength_along_m: f64,
+    #[serde(default = "default_wavelength")]
+    pub(super) wavelength_across_m: f64,
+    /// A CSV of `x_m,y_m,z_m` rows on a regular grid (relative to the face file).
+    pub(super) survey: Option<PathBuf>,
+}
+
+fn default_wavelength() -> f64 {
+    50.0
 }
 
 fn default_mu() -> f64 {
@@ -172,6 +193,7 @@ impl Default for FloorSection {
             friction_spread: 0.0,
             distribution: default_distribution(),
             pan_friction: default_mu(),
+            profile: None,
         }
     }
 }
@@ -186,6 +208,10 @@ pub(super) struct RoofSection {
     pub(super) friction: f64,
     #[serde(default)]
     pub(super) convergence_mm_per_h: f64,
+    #[serde(default)]
+    pub(super) seam_amplitude_m: f64,
+    #[serde(default = "default_wavelength")]
+    pub(super) seam_wavelength_m: f64,
     pub(super) weighting: Option<WeightingSection>,
 }
 
@@ -214,6 +240,8 @@ impl Default for RoofSection {
             height_m: default_roof_height(),
             friction: default_roof_friction(),
             convergence_mm_per_h: 0.0,
+            seam_amplitude_m: 0.0,
+            seam_wavelength_m: default_wavelength(),
             weighting: None,
         }
     }

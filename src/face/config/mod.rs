@@ -200,6 +200,8 @@ pub struct FaceScenario {
     pub friction_distribution: FrictionDistribution,
     /// Floor friction under the pans.
     pub pan_friction: f64,
+    /// The floor's shape and the seam's variation above it.
+    pub floor_profile: crate::face::floor::FloorProfile,
     /// Roof height above the floor [m].
     pub roof_height_m: f64,
     /// Canopy–roof friction.

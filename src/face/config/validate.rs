@@ -3,6 +3,7 @@
 //! the rams as a standalone scenario, the ram disturbance [N, Hz] and the face alignment [m, s].
 //! The steps run in that order, so a file with several faults reports the same first one.
 
+use crate::face::floor::{FloorProfile, FloorShape, SurveyGrid};
 use crate::face::roof::WeightingConfig;
 
 /// 1 mm/h in m/s.
@@ -53,6 +54,7 @@ impl FaceScenario {
         let timing = timing(&c, &raw)?;
         let floor = floor_friction(&c, &raw.floor)?;
         let legs = legs(&c, &raw.legs)?;
+        let floor_profile = floor_profile(&c, &raw, path)?;
         let advance = advance(&c, &raw.advance, raw.supports, raw.alignment.enabled)?;
         let rams = rams(&c, &raw, &timing, &advance)?;
         let disturbance = disturbance(&c, &raw.disturbance)?;
@@ -73,6 +75,7 @@ impl FaceScenario {
             friction_spread: floor.spread,
             friction_distribution: floor.distribution,
             pan_friction: c.within("floor.pan_friction", raw.floor.pan_friction, 0.0, 1.5)?,
+            floor_profile,
             roof_height_m: c.within("roof.height_m", raw.roof.height_m, 0.8, 1.8)?,
             roof_friction: c.within("roof.friction", raw.roof.friction, 0.0, 1.5)?,
             roof_convergence_m_s: c.range(
@@ -109,6 +112,106 @@ impl FaceScenario {
             source: path.to_path_buf(),
         })
     }
+}
+
+/// `[floor.profile]` and the seam's variation of `[roof]`.
+fn floor_profile(
+    c: &Checker<'_>,
+    raw: &FaceFile,
+    path: &Path,
+) -> Result<FloorProfile, ScenarioError> {
+    let seam_amplitude_m = c.range("roof.seam_amplitude_m", raw.roof.seam_amplitude_m, 0.0, 0.3)?;
+    let seam_wavelength_m = c.within(
+        "roof.seam_wavelength_m",
+        raw.roof.seam_wavelength_m,
+        1.0,
+        10_000.0,
+    )?;
+    let shape = match &raw.floor.profile {
+        None => FloorShape::Flat,
+        Some(p) => match p.kind.as_str() {
+            "flat" => FloorShape::Flat,
+            "random" => FloorShape::Random {
+                amplitude_m: c.range("floor.profile.amplitude_m", p.amplitude_m, 0.0, 1.0)?,
+                wavelength_along_m: c.within(
+                    "floor.profile.wavelength_along_m",
+                    p.wavelength_along_m,
+                    5.0,
+                    10_000.0,
+                )?,
+                wavelength_across_m: c.within(
+                    "floor.profile.wavelength_across_m",
+                    p.wavelength_across_m,
+                    5.0,
+                    10_000.0,
+                )?,
+            },
+            "survey" => {
+                let Some(file) = &p.survey else {
+                    return Err(
+                        c.fail("floor.profile.survey", "is required with kind = \"survey\"")
+                    );
+                };
+                let file = if file.is_absolute() {
+                    file.clone()
+                } else {
+                    path.parent().unwrap_or(Path::new(".")).join(file)
+                };
+                FloorShape::Survey(read_survey(c, &file)?)
+            }
+            other => {
+                return Err(c.fail(
+                    "floor.profile.kind",
+                    format!("must be \"flat\", \"random\" or \"survey\" (got \"{other}\")"),
+                ))
+            }
+        },
+    };
+    Ok(FloorProfile::new(
+        shape,
+        seam_amplitude_m,
+        seam_wavelength_m,
+        raw.seed,
+    ))
+}
+
+/// A survey CSV: a `x_m,y_m,z_m` header, then one finite point per line on a regular grid.
+fn read_survey(c: &Checker<'_>, file: &Path) -> Result<SurveyGrid, ScenarioError> {
+    let key = "floor.profile.survey";
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| c.fail(key, format!("{}: {e}", file.display())))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    match lines.next() {
+        Some((_, h)) if h.split(',').map(str::trim).eq(["x_m", "y_m", "z_m"]) => {}
+        _ => {
+            return Err(c.fail(
+                key,
+                format!("{}: line 1 must be the header x_m,y_m,z_m", file.display()),
+            ))
+        }
+    }
+    let mut points = Vec::new();
+    for (n, line) in lines {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|f| f.trim().parse::<f64>().unwrap_or(f64::NAN))
+            .collect();
+        if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+            return Err(c.fail(
+                key,
+                format!(
+                    "{}: line {}: want three finite numbers x_m,y_m,z_m",
+                    file.display(),
+                    n + 1
+                ),
+            ));
+        }
+        points.push((v[0], v[1], v[2]));
+    }
+    SurveyGrid::from_points(&points).map_err(|e| c.fail(key, format!("{}: {e}", file.display())))
 }
 
 /// The support count and the top-level timing: steps, settling, duration and logging.

@@ -154,6 +154,9 @@ pub struct CycleMetrics {
     pub conveyor: Straightness,
     /// Support line (base centres).
     pub supports: Straightness,
+    /// The conveyor's vertical profile: the pan centres' heights against their head–tail and
+    /// least-squares lines (straightness itself is measured in plan).
+    pub conveyor_vertical: Straightness,
     /// Each base's offset from the least-squares support line [mm].
     pub support_offsets_mm: Vec<f64>,
     /// Each pan's offset from the least-squares conveyor line [mm].
@@ -372,6 +375,7 @@ impl FaceSim {
             corrections,
             conveyor: straightness(&pans),
             supports: straightness(&bases),
+            conveyor_vertical: straightness(&self.conveyor_profile()),
             support_offsets_mm: lsq_offsets_m(&bases).iter().map(|x| x * 1e3).collect(),
             pan_offsets_mm: lsq_offsets_m(&pans).iter().map(|x| x * 1e3).collect(),
             legs: (0..self.cfg.supports).map(|i| self.leg_record(i)).collect(),

@@ -411,6 +411,16 @@ impl FaceSim {
         (bases, pans)
     }
 
+    /// (y, z) of every pan centre: the conveyor's vertical profile [m].
+    pub fn conveyor_profile(&self) -> Line {
+        let b = &self.face.world.bodies;
+        self.face
+            .supports
+            .iter()
+            .map(|s| (s.y_m, f64::from(b[s.pan].translation().z)))
+            .collect()
+    }
+
     /// Whether every body position is finite.
     pub fn all_finite(&self) -> bool {
         self.face
