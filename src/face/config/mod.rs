@@ -65,9 +65,8 @@ pub struct LegConfig {
 
 impl LegConfig {
     /// How a leg's chambers are bounded: physical, the cap side with its yield valve, the rod
-    /// side's line relieving at the supply pressure. (Held below it, a lowered leg's rod side
-    /// reached 32 MPa while its support was pulled, under the hanging canopy, and the uniform
-    /// face's aligned support line ended 1.08 mm off straight instead of 0.11 mm.)
+    /// side's line relieving at the supply pressure (without it, a lowered leg's rod side
+    /// reached 32 MPa under the hanging canopy while its support was pulled).
     pub fn limits(&self) -> ChamberLimits {
         ChamberLimits::Physical {
             yield_valve: Some(self.yield_valve),

@@ -81,6 +81,7 @@ impl FaceSim {
     pub(super) fn apply_cylinder_forces(&mut self, t_s: f64) {
         let dt = self.cfg.physics_dt_s;
         let sub = self.cfg.hydraulic_substep_s;
+        let follow = self.roof.moves();
         for i in 0..self.cfg.supports {
             if self.modes[i] == Mode::Frozen {
                 self.leg_chamber_q_m[i] = [None; 2];
@@ -102,18 +103,27 @@ impl FaceSim {
             let legs = self.leg_states(i);
             for k in 0..2 {
                 let u = self.leg_command_v[i][k];
-                // The chambers follow the stroke the leg really makes: the solver's joint
-                // stabilisation moves the bodies by more than ∫ẏ dt (3 % of a locked leg's
-                // closure under a lowering roof), and a locked leg's pressure is its oil's
+                // Under a converging roof the chambers follow the stroke the leg really
+                // makes: the solver's joint stabilisation moves the bodies by more than ∫ẏ dt
+                // (3 % of a locked leg's closure), and a locked leg's pressure is its oil's
                 // compression, β·ΔV/V of that closure. The chambers' own stroke y_c is drawn
                 // towards the joint's q over LEG_STROKE_FOLLOW_S, ẏ_c = ẏ + (q − y_c)/τ: a
                 // correction of the drift that, unlike the last step's (q − q_prev)/Δt, adds no
-                // delay to the oil spring's force.
+                // delay to the oil spring's force. Under a still roof the chambers take q and
+                // ẏ as they always did: the correction moved the default face's outcome (its
+                // conveyor ended 36.8 mm off straight instead of 3.1 mm) for reasons not yet
+                // understood.
                 let q = legs[k].q_m;
-                let y_c = self.leg_chamber_q_m[i][k].unwrap_or(q);
-                let rate = legs[k].v_m_s + (q - y_c) / LEG_STROKE_FOLLOW_S;
-                self.leg_chamber_q_m[i][k] = Some(y_c + rate * dt);
-                let f = self.legs[i][k].advance(y_c + LEG_STROKE_OFFSET_M, rate, u, dt, sub);
+                let (y, rate) = if follow {
+                    let y_c = self.leg_chamber_q_m[i][k].unwrap_or(q);
+                    let rate = legs[k].v_m_s + (q - y_c) / LEG_STROKE_FOLLOW_S;
+                    self.leg_chamber_q_m[i][k] = Some(y_c + rate * dt);
+                    (y_c, rate)
+                } else {
+                    self.leg_chamber_q_m[i][k] = None;
+                    (q, legs[k].v_m_s)
+                };
+                let f = self.legs[i][k].advance(y + LEG_STROKE_OFFSET_M, rate, u, dt, sub);
                 let stroke = self.face.supports[i].legs[k];
                 stroke.apply(&mut self.face.world.bodies, &legs[k], f);
             }
