@@ -336,9 +336,12 @@ fn add_height_field(world: &mut PhysicsWorld, cfg: &FaceScenario) {
     }
     let ground = world.insert_body(RigidBodyBuilder::fixed());
     world.colliders.insert_with_parent(
-        ColliderBuilder::new(SharedShape::heightfield(
+        // internal edges fixed: a base sliding across the cells' triangle edges otherwise
+        // catches on them
+        ColliderBuilder::new(SharedShape::heightfield_with_flags(
             heights,
             Vector::new(size_x as f32, 1.0, size_y as f32),
+            rapier3d::parry::shape::HeightFieldFlags::FIX_INTERNAL_EDGES,
         ))
         .position(Pose::from_parts(
             Vector::new(cx as f32, cy as f32, 0.0),
