@@ -265,3 +265,44 @@ fn a_face_on_an_undulating_floor_runs_a_full_cycle() {
         c.conveyor_vertical
     );
 }
+
+/// A bad floor profile is an error naming the file and the key, and for a survey its line.
+#[test]
+fn a_bad_floor_profile_names_the_key_and_the_survey_line() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let try_floor = |floor: &str| -> String {
+        let text = std::fs::read_to_string(asset("tests/fixtures/face-small.toml"))
+            .expect("face-small.toml")
+            .replace("[floor]", &format!("{floor}\n\n[floor]"));
+        let path = dir.path().join("face.toml");
+        std::fs::write(&path, &text).expect("write face");
+        match FaceScenario::load(&path) {
+            Ok(_) => panic!("accepted: {floor}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = try_floor("[floor.profile]\nkind = \"wavy\"");
+    assert!(
+        e.contains("face.toml") && e.contains("floor.profile.kind"),
+        "{e}"
+    );
+    let e = try_floor("[floor.profile]\nkind = \"random\"\namplitude_m = 2.0");
+    assert!(e.contains("floor.profile.amplitude_m"), "{e}");
+    let e = try_floor("[floor.profile]\nkind = \"survey\"");
+    assert!(
+        e.contains("floor.profile.survey") && e.contains("required"),
+        "{e}"
+    );
+    std::fs::write(dir.path().join("bad.csv"), "x_m,y_m,z_m\n0,0,0\n1,0,zero\n").expect("csv");
+    let e = try_floor("[floor.profile]\nkind = \"survey\"\nsurvey = \"bad.csv\"");
+    assert!(e.contains("bad.csv") && e.contains("line 3"), "{e}");
+    std::fs::write(
+        dir.path().join("gappy.csv"),
+        "x_m,y_m,z_m\n0,0,0\n1,0,0\n0,1,0\n",
+    )
+    .expect("csv");
+    let e = try_floor("[floor.profile]\nkind = \"survey\"\nsurvey = \"gappy.csv\"");
+    assert!(e.contains("gappy.csv") && e.contains("not a grid"), "{e}");
+    let e = try_floor("[roof]\nconvergence_mm_per_h = -1.0");
+    assert!(e.contains("roof.convergence_mm_per_h"), "{e}");
+}
