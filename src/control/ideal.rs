@@ -24,7 +24,8 @@
 //! and no robust term. Units as in [`super::roc`].
 
 use super::model::{NominalModel, PreparedModel};
-use super::{ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate, TrueState};
+use super::roc::Backstepping;
+use super::{ControlInput, ControlOutput, Controller, SyncConfig, TrueState};
 use serde::Serialize;
 
 /// Settings of the ideal reference.
@@ -144,21 +145,8 @@ impl Controller for IdealController {
         let z = [y + h * v + 0.5 * h * h * x3, v + h * x3, x3];
         let r = &input.reference;
 
-        let own = TrackingEstimate {
-            error_m: z[0] - r.position_m,
-            error_rate_m_s: z[1] - r.velocity_m_s,
-            error_accel_m_s2: z[2] - r.acceleration_m_s2,
-        };
-        let s = c.sync.coupling(&own, input.neighbours);
-        let (e1, de1, dde1) = (own.error_m, own.error_rate_m_s, own.error_accel_m_s2);
-        let alpha1 = -c.k1_per_s * e1 - s[0] + r.velocity_m_s;
-        let dalpha1 = -c.k1_per_s * de1 - s[1] + r.acceleration_m_s2;
-        let ddalpha1 = -c.k1_per_s * dde1 - s[2] + r.jerk_m_s3;
-        let e2 = z[1] - alpha1;
-        let de2 = z[2] - dalpha1;
-        let alpha2 = -e1 - c.k2_per_s * e2 + dalpha1;
-        let dalpha2 = -de1 - c.k2_per_s * de2 + ddalpha1;
-        let e3 = z[2] - alpha2;
+        let b = Backstepping::of(z, r, (c.k1_per_s, c.k2_per_s), &c.sync, input.neighbours);
+        let (own, e2, dalpha2, e3) = (b.own, b.e2, b.dalpha2, b.e3);
 
         // the model's terms at the true state and the measured pressures (eq 10)
         let st = self.model.state_terms(y, v, x3);

@@ -156,6 +156,56 @@ pub struct RocController {
     observer: Option<ForceObserver>,
 }
 
+/// The error chain of eqs 16–23 at one sample, shared by the ROC and the ideal reference:
+/// with z = (z_1, z_2, z_3) and the reference y_d, e_1 = z_1 − y_d, α_1 = −k_1·e_1 − s_0 + ẏ_d,
+/// e_2 = z_2 − α_1, α_2 = −e_1 − k_2·e_2 + α̇_1, e_3 = z_3 − α_2, with α̇_1 and α̇_2 formed
+/// analytically (module doc) and s the synchronisation coupling.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Backstepping {
+    /// e_1 and its two derivatives (this cylinder's estimate, for its neighbours).
+    pub(super) own: TrackingEstimate,
+    /// e_2 [m/s].
+    pub(super) e2: f64,
+    /// α̇_2 [m/s³].
+    pub(super) dalpha2: f64,
+    /// e_3 [m/s²].
+    pub(super) e3: f64,
+}
+
+impl Backstepping {
+    /// The chain for the state `z`, the reference `r`, the gains (k_1, k_2) [1/s] and the
+    /// coupling `sync` to `neighbours`.
+    #[inline]
+    pub(super) fn of(
+        z: [f64; 3],
+        r: &crate::reference::ReferenceSample,
+        (k1, k2): (f64, f64),
+        sync: &SyncConfig,
+        neighbours: &[TrackingEstimate],
+    ) -> Self {
+        let own = TrackingEstimate {
+            error_m: z[0] - r.position_m,
+            error_rate_m_s: z[1] - r.velocity_m_s,
+            error_accel_m_s2: z[2] - r.acceleration_m_s2,
+        };
+        let s = sync.coupling(&own, neighbours);
+        let (e1, de1, dde1) = (own.error_m, own.error_rate_m_s, own.error_accel_m_s2);
+        let alpha1 = -k1 * e1 - s[0] + r.velocity_m_s;
+        let dalpha1 = -k1 * de1 - s[1] + r.acceleration_m_s2;
+        let ddalpha1 = -k1 * dde1 - s[2] + r.jerk_m_s3;
+        let e2 = z[1] - alpha1;
+        let de2 = z[2] - dalpha1;
+        let alpha2 = -e1 - k2 * e2 + dalpha1;
+        let dalpha2 = -de1 - k2 * de2 + ddalpha1;
+        Self {
+            own,
+            e2,
+            dalpha2,
+            e3: z[2] - alpha2,
+        }
+    }
+}
+
 /// What the pressure feedback gives the law at one sample.
 #[derive(Debug, Clone, Copy)]
 struct Observed {
@@ -351,21 +401,8 @@ impl Controller for RocController {
         let c = &self.cfg;
         let r = &input.reference;
 
-        let own = TrackingEstimate {
-            error_m: z[0] - r.position_m,
-            error_rate_m_s: z[1] - r.velocity_m_s,
-            error_accel_m_s2: z[2] - r.acceleration_m_s2,
-        };
-        let s = c.sync.coupling(&own, input.neighbours);
-        let (e1, de1, dde1) = (own.error_m, own.error_rate_m_s, own.error_accel_m_s2);
-        let alpha1 = -c.k1_per_s * e1 - s[0] + r.velocity_m_s;
-        let dalpha1 = -c.k1_per_s * de1 - s[1] + r.acceleration_m_s2;
-        let ddalpha1 = -c.k1_per_s * dde1 - s[2] + r.jerk_m_s3;
-        let e2 = z[1] - alpha1;
-        let de2 = z[2] - dalpha1;
-        let alpha2 = -e1 - c.k2_per_s * e2 + dalpha1;
-        let dalpha2 = -de1 - c.k2_per_s * de2 + ddalpha1;
-        let e3 = z[2] - alpha2;
+        let b = Backstepping::of(z, r, (c.k1_per_s, c.k2_per_s), &c.sync, input.neighbours);
+        let (own, e1, e2, dalpha2, e3) = (b.own, b.own.error_m, b.e2, b.dalpha2, b.e3);
 
         let d_hat = if c.nnc_enabled {
             // λ_d = signal_d/scale_d, the signals in the order of [`RbfSignal::index`]
