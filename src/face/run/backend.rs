@@ -21,6 +21,7 @@ use super::{FaceSim, RamDriver, Restart};
 use crate::backend::{Backend, BackendError, PlantTruth, Readings};
 use crate::control::{Demands, NoDemands};
 use crate::face::cycle::snake_reference;
+use crate::scenario::ControllerKind;
 
 impl FaceSim {
     /// One physics step through the run loop's phases: **read** → **control** (the rams'
@@ -189,13 +190,19 @@ impl Backend for FaceSim {
             .move_drive_frames(|y| done + snake_reference(&front, y, l, step, 0.0).position_m);
         let roof = &self.roof;
         self.face.lower_roof(|i| roof.lowering_m(i, t_s + period_s));
-        // the stroke rates before the step, then their change over it
+        // the stroke rates before the step, then their change over it, for the rams whose
+        // controller is given the truth (the ideal reference) and for no other
+        let truth = |sim: &Self, i: usize| sim.controller_kinds[i] == ControllerKind::Ideal;
         for i in 0..self.cfg.supports {
-            self.ram_accel_m_s2[i] = self.ram_stroke(i).1;
+            if truth(self, i) {
+                self.ram_accel_m_s2[i] = self.ram_stroke(i).1;
+            }
         }
         self.face.step();
         for i in 0..self.cfg.supports {
-            self.ram_accel_m_s2[i] = (self.ram_stroke(i).1 - self.ram_accel_m_s2[i]) / period_s;
+            if truth(self, i) {
+                self.ram_accel_m_s2[i] = (self.ram_stroke(i).1 - self.ram_accel_m_s2[i]) / period_s;
+            }
         }
         self.step += 1;
         Ok(())

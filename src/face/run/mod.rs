@@ -88,7 +88,7 @@ pub struct FaceSim {
     ram_command_v: Vec<f64>,
     ram_error_m: Vec<f64>,
     /// Each ram's stroke acceleration over the last physics step [m/s²] (the truth that the
-    /// ideal reference is given).
+    /// ideal reference is given; formed only for the rams it drives, 0 for the others).
     ram_accel_m_s2: Vec<f64>,
     /// The control state of the face's cylinders (the rams' tracking estimates, shared with
     /// the neighbours), held here between steps.
