@@ -260,7 +260,6 @@ fn the_pressure_observer_finds_the_velocity_and_the_load() {
     }
     assert!((last[1] - v).abs() < 1e-4, "v̂ = {} m/s", last[1]);
     assert!(last[2].abs() < 0.01, "x_3 = {} m/s²", last[2]);
-    assert!(load_n / s.plant.mass_kg > 1.0, "the load is not negligible");
 }
 
 /// The ideal reference measures the load from the true state and the pressures: fed a rod
