@@ -145,11 +145,6 @@ impl FloorProfile {
         }
     }
 
-    /// A flat floor under a constant seam.
-    pub fn flat() -> Self {
-        Self::new(FloorShape::Flat, 0.0, 1.0, 0)
-    }
-
     /// Whether the floor is flat and the seam constant.
     pub fn is_flat(&self) -> bool {
         self.shape == FloorShape::Flat && self.seam_amplitude_m == 0.0

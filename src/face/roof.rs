@@ -99,16 +99,6 @@ impl RoofMotion {
         }
         s
     }
-
-    /// Whether a weighting event spans support `i` at `t_s`.
-    pub fn weighting_at(&self, i: usize, t_s: f64) -> bool {
-        self.weighting.is_some_and(|w| {
-            self.events.iter().any(|e| {
-                (e.start_s..e.start_s + w.duration_s).contains(&t_s)
-                    && (e.supports.0..=e.supports.1).contains(&i)
-            })
-        })
-    }
 }
 
 /// At most this many weighting events are drawn (a run of a day at one event a minute).
@@ -139,7 +129,6 @@ mod tests {
         assert!((m.lowering_m(outside, 40.0) - c * 40.0).abs() < 1e-15);
         assert!((m.lowering_m(inside, 40.0) - (c * 40.0 + 1e-4 * 10.0)).abs() < 1e-15);
         assert!((m.lowering_m(inside, 10.0) - (c * 10.0 + 1e-4 * 5.0)).abs() < 1e-15);
-        assert!(m.weighting_at(inside, 10.0) && !m.weighting_at(inside, 20.0));
         assert_eq!(m, RoofMotion::new(c, Some(w), 20, 50.0, 7));
     }
 }
