@@ -269,6 +269,20 @@ fn bench(what: BenchWhat) -> Result<()> {
             println!("{}", serde_json::to_string(&report)?);
             Ok(())
         }
+        BenchWhat::FaceCycle(args) => {
+            let opts = app::bench::BenchFaceCycleOptions {
+                supports: args.supports,
+                scenario: args.scenario,
+                out: args.out,
+                log: args.log,
+            };
+            let report = app::bench::bench_face_cycle(&opts).context("bench face-cycle")?;
+            if !args.json {
+                println!("{}", app::bench::format_face_cycle(&report));
+            }
+            println!("{}", serde_json::to_string(&report)?);
+            Ok(())
+        }
         BenchWhat::Rig(args) => {
             let opts = rig::BenchRigOptions {
                 map: args.map,

@@ -57,16 +57,27 @@ pub fn run_face_scenario(
     log: Option<&LogTarget>,
 ) -> Result<FaceMetrics, AppError> {
     let mut sim = FaceSim::new(load_face(scenario, controller)?)?;
+    run_built_face(&mut sim, out, log)?;
+    Ok(sim.metrics())
+}
+
+/// Run a built face to its end into `DIR` (the CSVs and `metrics.json`) and `log`, as
+/// [`run_face_scenario`] does.
+pub(super) fn run_built_face(
+    sim: &mut FaceSim,
+    out: &Path,
+    log: Option<&LogTarget>,
+) -> Result<(), AppError> {
     let mut csv = CsvObserver::new(out)?;
     let logger = open_logger(log)?;
     match logger {
         Some(logger) => {
             let mut rrd = RerunObserver::new(logger);
-            run_face(&mut sim, &mut [&mut csv, &mut rrd])?;
+            run_face(sim, &mut [&mut csv, &mut rrd])?;
         }
-        None => run_face(&mut sim, &mut [&mut csv])?,
+        None => run_face(sim, &mut [&mut csv])?,
     }
-    Ok(sim.metrics())
+    Ok(())
 }
 
 /// The runs of one comparison.

@@ -294,6 +294,9 @@ pub(crate) enum BenchWhat {
     /// The face twin's cost against the length of the face: the default face scenario built
     /// with each N supports and stepped for the same simulated time (build timed apart).
     FaceScaling(BenchFaceScalingArgs),
+    /// One full advance cycle of the default face (or another face scenario) with N supports:
+    /// wall and simulated time, supports simulated, the wall time by phase, peak memory.
+    FaceCycle(BenchFaceCycleArgs),
     /// The 200 Hz rig loop over loopback Modbus TCP against the emulator: period jitter and
     /// read→write latency.
     Rig(BenchRigArgs),
@@ -334,6 +337,26 @@ pub(crate) struct BenchFaceScalingArgs {
     /// Face scenario to start from (default: the shipped face-30.toml).
     #[arg(long)]
     pub(crate) scenario: Option<PathBuf>,
+    /// Print only the JSON line.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+#[derive(Args)]
+pub(crate) struct BenchFaceCycleArgs {
+    /// Supports on the face (1 to 300; default: the scenario's own). Another number than the
+    /// scenario's raises its time limit to at least 300 s + 20 s per support.
+    #[arg(long, value_parser = parse_supports)]
+    pub(crate) supports: Option<usize>,
+    /// Face scenario (default: the shipped face-30.toml).
+    #[arg(long)]
+    pub(crate) scenario: Option<PathBuf>,
+    /// Output folder (the run's CSVs, and run.rrd with --log).
+    #[arg(long, default_value = "out/bench-face-cycle")]
+    pub(crate) out: PathBuf,
+    /// Also write the rerun log (DIR/run.rrd).
+    #[arg(long)]
+    pub(crate) log: bool,
     /// Print only the JSON line.
     #[arg(long)]
     pub(crate) json: bool,

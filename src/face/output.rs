@@ -222,11 +222,14 @@ pub fn run_face(
                 });
                 break;
             }
+            let start = std::time::Instant::now();
             for o in observers.iter_mut() {
                 if let Err(e) = o.log(sim) {
                     result = Err(e.into());
                 }
             }
+            sim.step_times_mut()
+                .add(super::run::timing::StepPhase::Logging, start.elapsed());
             if result.is_err() {
                 break;
             }

@@ -17,11 +17,13 @@
 //! Arming is a no-op: a simulated valve is live.
 
 use super::modes::Mode;
+use super::timing::StepPhase;
 use super::{FaceSim, RamDriver, Restart};
 use crate::backend::{Backend, BackendError, PlantTruth, Readings};
 use crate::control::{Demands, NoDemands};
 use crate::face::cycle::snake_reference;
 use crate::scenario::ControllerKind;
+use std::time::Instant;
 
 impl FaceSim {
     /// One physics step through the run loop's phases: **read** → **control** (the rams'
@@ -33,6 +35,7 @@ impl FaceSim {
         let mut group = std::mem::take(&mut self.control);
         let mut readings = std::mem::take(&mut self.readings);
         let stepped = self.read(t_s, &mut readings).and_then(|()| {
+            let start = Instant::now();
             self.build_move_controllers(&mut controllers);
             crate::sim::control(
                 &mut group,
@@ -43,9 +46,14 @@ impl FaceSim {
                 t_s,
                 f64::INFINITY,
             );
-            crate::sim::actuate(self, &group, &mut controllers)?;
+            let actuated = crate::sim::actuate(self, &group, &mut controllers);
+            self.timing.add(StepPhase::Control, start.elapsed());
+            actuated?;
             self.advance(t_s, dt)
         });
+        let simulated = self.simulated_supports();
+        let push_only = self.modes.iter().filter(|m| **m == Mode::PushOnly).count();
+        self.timing.count_step(simulated, push_only);
         if let Err(e) = stepped {
             self.events.push(format!("{t_s:.3} s: step failed: {e}"));
         }
@@ -93,10 +101,15 @@ impl Backend for FaceSim {
     }
 
     fn read(&mut self, t_s: f64, readings: &mut Readings) -> Result<(), BackendError> {
+        let start = Instant::now();
         self.sequence(t_s);
+        let sequenced = Instant::now();
+        self.timing.add(StepPhase::Sequencing, sequenced - start);
         let want = self.desired_modes();
         self.apply_modes(&want);
         self.update_grips(t_s);
+        let moded = Instant::now();
+        self.timing.add(StepPhase::Modes, moded - sequenced);
         let n = self.cfg.supports;
         if readings.positions_m.len() != self.cylinder_count() {
             *readings = Readings::new(self.cylinder_count());
@@ -117,6 +130,7 @@ impl Backend for FaceSim {
                 readings.pressures[n + 2 * i + k] = Some(self.legs[i][k].pressures);
             }
         }
+        self.timing.add(StepPhase::Control, moded.elapsed());
         Ok(())
     }
 
@@ -178,11 +192,18 @@ impl Backend for FaceSim {
     }
 
     fn advance(&mut self, t_s: f64, period_s: f64) -> Result<(), BackendError> {
+        let start = Instant::now();
         self.restarts.fill(None);
         self.record_ram_errors();
         self.record_legs(period_s);
+        let recorded = Instant::now();
         self.apply_cylinder_forces(t_s);
+        let forced = Instant::now();
         self.record_sync();
+        let synced = Instant::now();
+        self.timing
+            .add(StepPhase::Metrics, (recorded - start) + (synced - forced));
+        self.timing.add(StepPhase::Hydraulics, forced - recorded);
         let front = self.sequencer.front.sample(t_s + period_s);
         let (l, step) = (self.snake_length_m(), self.cfg.advance.step_m);
         let done = self.sequencer.cycles_done as f64 * step;
@@ -205,6 +226,7 @@ impl Backend for FaceSim {
             }
         }
         self.step += 1;
+        self.timing.add(StepPhase::Physics, synced.elapsed());
         Ok(())
     }
 }

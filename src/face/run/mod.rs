@@ -22,6 +22,7 @@ mod grip;
 mod metrics;
 mod modes;
 mod sequencing;
+pub mod timing;
 
 use super::config::FaceScenario;
 use super::cycle::{Phase, Sequencer, SupportCycle};
@@ -142,6 +143,8 @@ pub struct FaceSim {
     survey_rng: StdRng,
     /// How the roof comes down.
     pub roof: crate::face::roof::RoofMotion,
+    /// Where the steps' wall time went.
+    timing: timing::StepTimes,
 }
 
 /// A ram move that starts this step.
@@ -245,6 +248,7 @@ impl FaceSim {
                 cfg.max_duration_s,
                 cfg.seed,
             ),
+            timing: timing::StepTimes::default(),
             face,
             cfg,
         })
@@ -359,6 +363,16 @@ impl FaceSim {
     /// Cycle metrics so far.
     pub fn cycle_metrics(&self) -> &[CycleMetrics] {
         &self.cycle_metrics
+    }
+
+    /// Where the steps' wall time went, and how many supports they simulated.
+    pub fn step_times(&self) -> &timing::StepTimes {
+        &self.timing
+    }
+
+    /// The same, to add the observers' time (see [`crate::face::run_face`]).
+    pub fn step_times_mut(&mut self) -> &mut timing::StepTimes {
+        &mut self.timing
     }
 
     /// Events so far.
