@@ -236,7 +236,8 @@ pub fn format_face_cycle(r: &FaceCycleReport) -> String {
     let mut s = format!(
         "face cycle ({}, {} supports): {}, {:.1} s simulated in {} steps\n  \
          build {:.2} s, run {:.1} s wall = {:.3} wall s per simulated s\n  \
-         supports simulated: {:.1} on average ({:.1} of them only pan and push bar), at most {}\n  \
+         supports simulated: {:.1} on average ({:.1} of them only pan and push bar), at most {}; \
+         rapier: {:.0} active bodies, {:.0} contact pairs on average\n  \
          peak memory {} MB; CSV {:.1} MB{}\n",
         r.scenario,
         r.supports,
@@ -249,6 +250,8 @@ pub fn format_face_cycle(r: &FaceCycleReport) -> String {
         r.times.mean_simulated_supports,
         r.times.mean_push_only_supports,
         r.times.max_simulated_supports,
+        r.times.mean_active_bodies,
+        r.times.mean_contact_pairs,
         r.peak_rss_mb.map_or("?".into(), |m| format!("{m:.0}")),
         r.csv_mb,
         r.rrd_mb

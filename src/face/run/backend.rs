@@ -54,6 +54,12 @@ impl FaceSim {
         let simulated = self.simulated_supports();
         let push_only = self.modes.iter().filter(|m| **m == Mode::PushOnly).count();
         self.timing.count_step(simulated, push_only);
+        if self.step % super::timing::WORLD_SAMPLE_STEPS == 0 {
+            let w = &self.face.world;
+            let active = w.islands.active_bodies().count();
+            self.timing
+                .sample_world(active, w.narrow_phase.contact_pairs().count());
+        }
         if let Err(e) = stepped {
             self.events.push(format!("{t_s:.3} s: step failed: {e}"));
         }

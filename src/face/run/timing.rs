@@ -64,6 +64,9 @@ pub struct StepTimes {
     simulated_sum: u64,
     simulated_max: usize,
     push_only_sum: u64,
+    world_samples: u64,
+    active_bodies_sum: u64,
+    contact_pairs_sum: u64,
 }
 
 impl StepTimes {
@@ -87,6 +90,13 @@ impl StepTimes {
         self.simulated_sum += supports as u64;
         self.simulated_max = self.simulated_max.max(supports);
         self.push_only_sum += push_only as u64;
+    }
+
+    /// Count, at a sampled step, rapier's active bodies and its narrow phase's contact pairs.
+    pub fn sample_world(&mut self, active_bodies: usize, contact_pairs: usize) {
+        self.world_samples += 1;
+        self.active_bodies_sum += active_bodies as u64;
+        self.contact_pairs_sum += contact_pairs as u64;
     }
 
     /// The phases' wall seconds, the mean and most supports simulated.
@@ -117,6 +127,8 @@ impl StepTimes {
             } else {
                 0.0
             },
+            mean_active_bodies: self.active_bodies_sum as f64 / self.world_samples.max(1) as f64,
+            mean_contact_pairs: self.contact_pairs_sum as f64 / self.world_samples.max(1) as f64,
         }
     }
 }
@@ -145,7 +157,14 @@ pub struct StepTimesSummary {
     pub max_simulated_supports: usize,
     /// Of the mean simulated, those with only their pan, ram rod and push bar simulated.
     pub mean_push_only_supports: f64,
+    /// Rapier's active bodies, sampled every [`WORLD_SAMPLE_STEPS`] steps.
+    pub mean_active_bodies: f64,
+    /// The narrow phase's contact pairs, sampled alike.
+    pub mean_contact_pairs: f64,
 }
+
+/// How often the world's sizes are sampled [steps].
+pub const WORLD_SAMPLE_STEPS: u64 = 100;
 
 #[cfg(test)]
 mod tests {
