@@ -29,8 +29,27 @@ fn message(e: &anyhow::Error) -> String {
     text
 }
 
+/// Send the library's diagnostics (and those of its dependencies) to stderr, filtered by
+/// `RUST_LOG` (e.g. `RUST_LOG=facetwin=debug`); warnings and errors only when it is unset.
+fn init_tracing() {
+    use tracing_subscriber::EnvFilter;
+    let filter = match std::env::var("RUST_LOG") {
+        Ok(text) => EnvFilter::try_new(&text).unwrap_or_else(|e| {
+            eprintln!("warning: RUST_LOG={text:?} is not a filter ({e}); showing warnings");
+            EnvFilter::new("warn")
+        }),
+        Err(_) => EnvFilter::new("warn"),
+    };
+    // Fails only when a subscriber is already installed; the first one then stays.
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    init_tracing();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -142,8 +161,17 @@ fn run_scenario(
     Ok(())
 }
 
+/// The script steps the window applied, one line each, and the frames it presented.
+fn print_script_log(outcome: &render::WindowOutcome) {
+    for line in &outcome.script_log {
+        println!("{line}");
+    }
+    println!("frames: {}", outcome.frames);
+}
+
 /// What a face run in the window did, and its results in `out/metrics.json`.
 fn print_window_run(outcome: &render::WindowOutcome, out: &std::path::Path) -> Result<()> {
+    print_script_log(outcome);
     println!(
         "window closed after {} frames at t = {:.2} s",
         outcome.frames, outcome.sim_time_s
@@ -236,6 +264,7 @@ fn view(args: &ViewArgs) -> Result<()> {
     };
     match app::view::view(&opts)? {
         Viewer::Closed(outcome) => {
+            print_script_log(&outcome);
             println!(
                 "window closed after {} frames, {} script steps, selected {:?}, t = {:.2} s",
                 outcome.frames, outcome.actions_applied, outcome.selected, outcome.sim_time_s
@@ -301,8 +330,8 @@ fn bench(what: BenchWhat) -> Result<()> {
 fn bench_face(args: BenchFaceArgs) -> Result<()> {
     let opts = app::bench::BenchFaceOptions {
         supports: args.supports,
-        variant: args.variant.parse().context("--variant")?,
-        mode: args.mode.parse().context("--mode")?,
+        variant: args.variant.into(),
+        mode: args.mode.into(),
         seconds: args.seconds,
         friction_dir: args.friction_dir,
     };
@@ -318,13 +347,7 @@ fn bench_face(args: BenchFaceArgs) -> Result<()> {
 fn study(what: StudyWhat) -> Result<()> {
     match what {
         StudyWhat::Run(args) => {
-            let run = app::study::run(
-                &args.study,
-                &args.db,
-                args.shard.as_deref(),
-                args.jobs,
-                !args.quiet,
-            )?;
+            let run = app::study::run(&args.study, &args.db, args.shard, args.jobs, !args.quiet)?;
             let r = &run.summary;
             println!(
                 "study {}: {} cases, shard {}/{} holds {}: {} already done, {} run ({} failed) in {:.1} s ({:.1} cases/min, {:.1} s of case time)",

@@ -347,9 +347,7 @@ pub fn write_rig_logs(
     let m = metrics::compute(rec, &scenario.name, scenario.controller_kind.as_str());
     output::write_run(out, rec, &m)?;
     let timing_csv = out.join("loop_timing.csv");
-    run.timing
-        .write_csv(&timing_csv)
-        .map_err(OutputError::io(&timing_csv))?;
+    run.timing.write_csv(&timing_csv)?;
     let report = RigReport {
         metrics: m,
         timing: TimingReport::of(&run.timing),

@@ -17,17 +17,17 @@ pub struct StudyRun {
     pub summary: RunSummary,
 }
 
-/// `facetwin study run`: the cases of `file` in shard `shard` ("K/N", default all) on `jobs`
+/// `facetwin study run`: the cases of `file` in shard `shard` (default all) on `jobs`
 /// threads (0: every core) into the database `db`, skipping those already there.
 pub fn run(
     file: &Path,
     db: &Path,
-    shard: Option<&str>,
+    shard: Option<Shard>,
     jobs: usize,
     progress: bool,
 ) -> Result<StudyRun, StudyError> {
     let study = Study::load(file)?;
-    let shard = shard.map(Shard::parse).transpose()?.unwrap_or(Shard::ALL);
+    let shard = shard.unwrap_or(Shard::ALL);
     let opts = RunOptions {
         shard,
         jobs,
@@ -58,10 +58,10 @@ pub fn merge(
 
 /// `facetwin study export`: one CSV row per case of `db`; returns how many.
 pub fn export(db: &Path, csv: &Path) -> Result<usize, StudyError> {
-    db::export_csv(&ResultsDb::open_existing(db)?, csv)
+    db::export_csv(&ResultsDb::open_read_only(db)?, csv)
 }
 
 /// `facetwin study report`: `report.md`, `report.html` and plots of `response` into `out`.
 pub fn report(db: &Path, out: &Path, response: &str) -> Result<ReportSummary, StudyError> {
-    report::write_report(&ResultsDb::open_existing(db)?, out, response)
+    report::write_report(&ResultsDb::open_read_only(db)?, out, response)
 }

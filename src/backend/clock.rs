@@ -111,25 +111,30 @@ impl LoopTiming {
     /// Write `loop_timing.csv`: `cycle, wake_s, period_s, jitter_s, lateness_s, latency_s,
     /// missed_deadline` (0/1), `skipped_periods`; a latency of a cycle that wrote nothing is an
     /// empty field.
-    pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
-        use std::io::Write;
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        writeln!(
-            w,
-            "cycle,wake_s,period_s,jitter_s,lateness_s,latency_s,missed_deadline,skipped_periods"
+    pub fn write_csv(&self, path: &std::path::Path) -> Result<(), crate::output::OutputError> {
+        let mut t = crate::output::CsvTable::create(
+            path,
+            [
+                "cycle",
+                "wake_s",
+                "period_s",
+                "jitter_s",
+                "lateness_s",
+                "latency_s",
+                "missed_deadline",
+                "skipped_periods",
+            ],
         )?;
         for (k, c) in self.cycles.iter().enumerate() {
-            write!(
-                w,
-                "{k},{:.9},{:.9},{:.9},{:.9},",
-                c.wake_s, c.period_s, c.jitter_s, c.lateness_s
-            )?;
-            if !c.latency_s.is_nan() {
-                write!(w, "{:.9}", c.latency_s)?;
+            t.int(k)?;
+            for v in [c.wake_s, c.period_s, c.jitter_s, c.lateness_s, c.latency_s] {
+                t.f64(v)?;
             }
-            writeln!(w, ",{},{}", u8::from(c.missed), c.skipped)?;
+            t.int(u8::from(c.missed))?;
+            t.int(c.skipped)?;
+            t.end_row()?;
         }
-        w.flush()
+        t.flush()
     }
 }
 

@@ -5,13 +5,15 @@ pub(crate) mod values;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use facetwin::backend::modbus::Fault;
+use facetwin::bench::{FaceVariant, RamMode};
 use facetwin::render::CameraSpec;
 use facetwin::scenario::ControllerKind;
+use facetwin::study::Shard;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use values::{
-    parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s, parse_size,
-    parse_supports, parse_time_s,
+    parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s,
+    parse_shard, parse_size, parse_supports, parse_time_s,
 };
 
 #[derive(Parser)]
@@ -39,6 +41,42 @@ impl From<ControllerArg> for ControllerKind {
             ControllerArg::Pi => ControllerKind::Pi,
             ControllerArg::Roc => ControllerKind::Roc,
             ControllerArg::Ideal => ControllerKind::Ideal,
+        }
+    }
+}
+
+/// `bench face --variant`: how the pans are held.
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum VariantArg {
+    /// Pans chained to each other, free on the floor.
+    Free,
+    /// Pans welded to the world.
+    Held,
+}
+
+impl From<VariantArg> for FaceVariant {
+    fn from(v: VariantArg) -> Self {
+        match v {
+            VariantArg::Free => FaceVariant::Free,
+            VariantArg::Held => FaceVariant::Held,
+        }
+    }
+}
+
+/// `bench face --mode`: what drives the rams.
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum ModeArg {
+    /// Valve-controlled cylinder with the PI position loop.
+    Hyd,
+    /// A constant −3 kN on every ram.
+    Const,
+}
+
+impl From<ModeArg> for RamMode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Hyd => RamMode::Hyd,
+            ModeArg::Const => RamMode::Const,
         }
     }
 }
@@ -264,8 +302,8 @@ pub(crate) struct StudyRunArgs {
     pub(crate) db: PathBuf,
     /// Run only shard K of N (cases whose id mod N is K − 1), e.g.
     /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "K/N")]
-    pub(crate) shard: Option<String>,
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    pub(crate) shard: Option<Shard>,
     /// Worker threads, up to 1024 (default 0: every core).
     #[arg(long, default_value_t = 0, value_parser = parse_jobs)]
     pub(crate) jobs: usize,
@@ -306,12 +344,12 @@ pub(crate) struct BenchFaceArgs {
     /// Number of supports (1 to 300).
     #[arg(long, default_value_t = 10, value_parser = parse_supports)]
     pub(crate) supports: usize,
-    /// free (chained pans) or held (pans welded to the world).
-    #[arg(long, default_value = "held")]
-    pub(crate) variant: String,
-    /// hyd (cylinder + PI) or const (−3 kN).
-    #[arg(long, default_value = "hyd")]
-    pub(crate) mode: String,
+    /// How the pans are held.
+    #[arg(long, value_enum, default_value_t = VariantArg::Held)]
+    pub(crate) variant: VariantArg,
+    /// What drives the rams.
+    #[arg(long, value_enum, default_value_t = ModeArg::Hyd)]
+    pub(crate) mode: ModeArg,
     /// Simulated seconds (default 7 for hyd, 2 for const; at most a day).
     #[arg(long, value_parser = parse_run_s)]
     pub(crate) seconds: Option<f64>,

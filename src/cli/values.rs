@@ -99,3 +99,8 @@ pub(crate) fn parse_frames(s: &str) -> Result<usize, String> {
 pub(crate) fn parse_msaa(s: &str) -> Result<u32, String> {
     count_in(s, 1, MAX_MSAA_SAMPLES as usize).map(|n| n as u32)
 }
+
+/// A study shard `K/N`, 1 ≤ K ≤ N.
+pub(crate) fn parse_shard(s: &str) -> Result<facetwin::study::Shard, String> {
+    facetwin::study::Shard::parse(s).map_err(|_| "must be K/N with 1 ≤ K ≤ N (e.g. 3/8)".into())
+}

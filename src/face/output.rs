@@ -4,31 +4,69 @@
 //! `s{i}_phase, s{i}_ram_stroke_m, s{i}_ram_error_m, s{i}_ram_command_v, s{i}_ram_cap_pa,
 //! s{i}_ram_rod_pa, s{i}_leg_cap_pa` (the legs' mean), `s{i}_leg0_cap_pa, s{i}_leg1_cap_pa,
 //! s{i}_base_x_m, s{i}_pan_x_m`) and `cycles.csv` (one row per cycle and support: offsets,
-//! travel, pull tracking and each leg's pressure record); rows are written as they come,
+//! travel, pull tracking and each leg's pressure record), numbers in their shortest round-trip
+//! form (see [`CsvTable`]); rows are written as they come,
 //! so an interrupted run keeps everything up to its last logged step.
 
 use super::run::FaceSim;
 use super::world::PITCH_M;
-use crate::output::OutputError;
+use crate::output::{CsvTable, OutputError};
+use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The leg columns of `cycles.csv`, for leg 0 then leg 1 (pressures in MPa, an empty cell
-/// where the leg did not set or was not lowered in the cycle).
-const LEG_COLUMNS: &str = ",leg0_set_mpa,leg0_final_mpa,leg0_mean_mpa,leg0_max_mpa,leg0_yields,leg0_yield_s,leg1_set_mpa,leg1_final_mpa,leg1_mean_mpa,leg1_max_mpa,leg1_yields,leg1_yield_s";
+/// The columns of one support in `face_timeseries.csv`, each after `s{i}_`.
+const SERIES_COLUMNS: [&str; 11] = [
+    "phase",
+    "ram_stroke_m",
+    "ram_error_m",
+    "ram_command_v",
+    "ram_cap_pa",
+    "ram_rod_pa",
+    "leg_cap_pa",
+    "leg0_cap_pa",
+    "leg1_cap_pa",
+    "base_x_m",
+    "pan_x_m",
+];
 
-/// One leg's cells of a `cycles.csv` row, each after a comma.
-fn leg_cells(l: &crate::face::run::LegCycleMetrics) -> String {
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
-    format!(
-        ",{},{},{:.4},{:.4},{},{:.4}",
-        opt(l.set_pressure_mpa),
-        opt(l.final_pressure_mpa),
-        l.mean_pressure_mpa,
-        l.max_pressure_mpa,
-        l.yield_count,
-        l.yield_time_s
-    )
+/// The columns of `cycles.csv` before the legs'.
+const CYCLE_COLUMNS: [&str; 8] = [
+    "cycle",
+    "support",
+    "friction",
+    "support_offset_mm",
+    "pan_offset_mm",
+    "base_travel_mm",
+    "pull_max_abs_error_mm",
+    "pull_rms_error_mm",
+];
+
+/// The columns of one leg in `cycles.csv`, each after `leg{j}_` (pressures in MPa, an empty
+/// cell where the leg did not set or was not lowered in the cycle).
+const LEG_COLUMNS: [&str; 6] = [
+    "set_mpa",
+    "final_mpa",
+    "mean_mpa",
+    "max_mpa",
+    "yields",
+    "yield_s",
+];
+
+/// One leg's cells of a `cycles.csv` row; `None` leaves them empty.
+fn leg_cells<W: Write>(
+    t: &mut CsvTable<W>,
+    l: Option<&crate::face::run::LegCycleMetrics>,
+) -> Result<(), OutputError> {
+    let Some(l) = l else {
+        return LEG_COLUMNS.iter().try_for_each(|_| t.text(""));
+    };
+    t.opt_f64(l.set_pressure_mpa)?;
+    t.opt_f64(l.final_pressure_mpa)?;
+    t.f64(l.mean_pressure_mpa)?;
+    t.f64(l.max_pressure_mpa)?;
+    t.int(l.yield_count)?;
+    t.f64(l.yield_time_s)
 }
 
 /// Something that records a face run.
@@ -44,7 +82,7 @@ pub trait FaceObserver {
 /// CSV files in a folder; rows at the start, every `log_every_steps` and at the end.
 pub struct CsvObserver {
     dir: PathBuf,
-    series: Option<std::io::BufWriter<std::fs::File>>,
+    series: Option<CsvTable<File>>,
 }
 
 impl CsvObserver {
@@ -76,47 +114,25 @@ pub(crate) fn phase_code(p: super::cycle::Phase) -> u8 {
 
 impl FaceObserver for CsvObserver {
     fn start(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
-        let path = self.path();
-        let f = std::fs::File::create(&path).map_err(OutputError::io(&path))?;
-        let mut w = std::io::BufWriter::new(f);
-        let mut header = String::from("time_s,shearer_support");
+        let mut header = vec!["time_s".to_string(), "shearer_support".to_string()];
         for i in 0..sim.cfg.supports {
-            for c in [
-                "phase",
-                "ram_stroke_m",
-                "ram_error_m",
-                "ram_command_v",
-                "ram_cap_pa",
-                "ram_rod_pa",
-                "leg_cap_pa",
-                "leg0_cap_pa",
-                "leg1_cap_pa",
-                "base_x_m",
-                "pan_x_m",
-            ] {
-                header.push_str(&format!(",s{i}_{c}"));
-            }
+            header.extend(SERIES_COLUMNS.iter().map(|c| format!("s{i}_{c}")));
         }
-        writeln!(w, "{header}").map_err(OutputError::io(&path))?;
-        self.series = Some(w);
+        self.series = Some(CsvTable::create(&self.path(), &header)?);
         self.log(sim)
     }
 
     fn log(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
-        let path = self.path();
         let Some(w) = self.series.as_mut() else {
             return Ok(());
         };
         let t = sim.time_s();
-        let mut line = format!(
-            "{t:.4},{:.3}",
-            sim.sequencer.shearer_support(&sim.cfg.advance, t, PITCH_M)
-        );
+        w.f64(t)?;
+        w.f64(sim.sequencer.shearer_support(&sim.cfg.advance, t, PITCH_M))?;
         for i in 0..sim.cfg.supports {
             let s = sim.sample(i);
-            line.push_str(&format!(
-                ",{},{:.9},{:.9e},{:.6},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9},{:.9}",
-                phase_code(s.phase),
+            w.int(phase_code(s.phase))?;
+            for v in [
                 s.ram_stroke_m,
                 s.ram_error_m,
                 s.ram_command_v,
@@ -126,54 +142,45 @@ impl FaceObserver for CsvObserver {
                 s.leg_caps_pa[0],
                 s.leg_caps_pa[1],
                 s.base_x_m,
-                s.pan_x_m
-            ));
+                s.pan_x_m,
+            ] {
+                w.f64(v)?;
+            }
         }
-        writeln!(w, "{line}").map_err(OutputError::io(&path))
+        w.end_row()
     }
 
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError> {
-        let path = self.path();
         if ends_between_logs(sim) {
             self.log(sim)?;
         }
         if let Some(w) = self.series.as_mut() {
-            w.flush().map_err(OutputError::io(&path))?;
+            w.flush()?;
         }
-        let cycles = self.dir.join("cycles.csv");
-        let mut w = std::io::BufWriter::new(
-            std::fs::File::create(&cycles).map_err(OutputError::io(&cycles))?,
-        );
-        writeln!(
-            w,
-            "cycle,support,friction,support_offset_mm,pan_offset_mm,base_travel_mm,pull_max_abs_error_mm,pull_rms_error_mm{}",
-            LEG_COLUMNS
-        )
-        .map_err(OutputError::io(&cycles))?;
+        let mut header: Vec<String> = CYCLE_COLUMNS.iter().map(|c| c.to_string()).collect();
+        for leg in 0..2 {
+            header.extend(LEG_COLUMNS.iter().map(|c| format!("leg{leg}_{c}")));
+        }
+        let mut w = CsvTable::create(&self.dir.join("cycles.csv"), &header)?;
         for c in sim.cycle_metrics() {
             for i in 0..sim.cfg.supports {
                 let pull = c.pulls.iter().find(|p| p.support == i);
-                let legs = c.legs.iter().find(|l| l.support == i).map_or_else(
-                    || ",,,,,,".repeat(2),
-                    |l| l.legs.iter().map(leg_cells).collect::<String>(),
-                );
-                writeln!(
-                    w,
-                    "{},{},{:.4},{:.4},{:.4},{},{},{}{}",
-                    c.cycle,
-                    i,
-                    sim.friction[i],
-                    c.support_offsets_mm[i],
-                    c.pan_offsets_mm[i],
-                    pull.map_or(String::new(), |p| format!("{:.4}", p.base_travel_mm)),
-                    pull.map_or(String::new(), |p| format!("{:.4}", p.max_abs_error_mm)),
-                    pull.map_or(String::new(), |p| format!("{:.4}", p.rms_error_mm)),
-                    legs,
-                )
-                .map_err(OutputError::io(&cycles))?;
+                let legs = c.legs.iter().find(|l| l.support == i);
+                w.int(c.cycle)?;
+                w.int(i)?;
+                w.f64(sim.friction[i])?;
+                w.f64(c.support_offsets_mm[i])?;
+                w.f64(c.pan_offsets_mm[i])?;
+                w.opt_f64(pull.map(|p| p.base_travel_mm))?;
+                w.opt_f64(pull.map(|p| p.max_abs_error_mm))?;
+                w.opt_f64(pull.map(|p| p.rms_error_mm))?;
+                for leg in 0..2 {
+                    leg_cells(&mut w, legs.map(|l| &l.legs[leg]))?;
+                }
+                w.end_row()?;
             }
         }
-        w.flush().map_err(OutputError::io(&cycles))?;
+        w.flush()?;
         crate::output::write_json(&self.dir.join("metrics.json"), &sim.metrics())
     }
 }

@@ -39,7 +39,7 @@ impl Gpu {
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(e.to_string()))?;
-        log::info!("adapter: {:?}", adapter.get_info());
+        tracing::info!("adapter: {:?}", adapter.get_info());
         Ok(Self {
             instance,
             adapter,

@@ -65,6 +65,9 @@ pub struct WindowOutcome {
     pub frames: u64,
     /// Script steps applied (waits not counted).
     pub actions_applied: usize,
+    /// One line per script step applied, `script frame N: STEP -> RESULT`, in order (also
+    /// traced at INFO as they happen).
+    pub script_log: Vec<String>,
     /// Support selected when the window closed.
     pub selected: Option<usize>,
     /// Simulated time when it closed, s.
@@ -107,6 +110,7 @@ pub fn try_open_window(
         None => Ok(WindowOutcome {
             frames: app.frames,
             actions_applied: app.actions_applied,
+            script_log: std::mem::take(&mut app.script_log),
             selected: app.view.selected,
             sim_time_s: app.source.sim_time_s(),
             summary: app.source.summary(),
@@ -183,7 +187,7 @@ impl Gfx {
         );
         let renderer =
             egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
-        log::info!(
+        tracing::info!(
             "window on {} ({format:?}, {samples}x MSAA)",
             gpu.adapter_summary()
         );
@@ -326,6 +330,7 @@ struct App {
     wait_frames: u32,
     frames: u64,
     actions_applied: usize,
+    script_log: Vec<String>,
     last_frame: Option<Instant>,
     fps: f32,
     error: Option<RenderError>,
@@ -348,6 +353,7 @@ impl App {
             wait_frames: 0,
             frames: 0,
             actions_applied: 0,
+            script_log: Vec::new(),
             last_frame: None,
             fps: 0.0,
             error: None,
@@ -384,7 +390,9 @@ impl App {
             }
         };
         self.actions_applied += 1;
-        println!("script frame {}: {text} -> {result}", self.frames);
+        let line = format!("script frame {}: {text} -> {result}", self.frames);
+        tracing::info!("{line}");
+        self.script_log.push(line);
     }
 
     fn advance_sim(&mut self, real_dt_s: f64) {
@@ -422,7 +430,7 @@ impl App {
         self.advance_sim(real_dt);
         self.view.follow_step(self.source.as_mut(), 0.15);
         if self.view.quit {
-            println!("frames: {}", self.frames);
+            tracing::debug!("quit after {} frames", self.frames);
             event_loop.exit();
             return;
         }
@@ -448,7 +456,7 @@ impl App {
         };
         if let Some(action) = key_action(&name) {
             let line = self.act(action);
-            log::debug!("key {name}: {line}");
+            tracing::debug!("key {name}: {line}");
         }
     }
 
@@ -466,7 +474,7 @@ impl App {
                         x_px: p.x as f32,
                         y_px: p.y as f32,
                     });
-                    log::debug!("{line}");
+                    tracing::debug!("{line}");
                 }
             }
             (MouseButton::Right | MouseButton::Middle, s) => {
@@ -530,7 +538,7 @@ impl ApplicationHandler for App {
         match event {
             WindowEvent::CloseRequested => {
                 self.view.quit = true;
-                println!("frames: {}", self.frames);
+                tracing::debug!("window closed after {} frames", self.frames);
                 event_loop.exit();
             }
             WindowEvent::Resized(size) => {

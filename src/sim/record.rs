@@ -2,7 +2,7 @@
 //! viewer, a streaming log) observe each sample as it is recorded through [`SampleSink`].
 
 use crate::control::model::PreparedModel;
-use std::io::Write;
+use crate::output::{CsvTable, OutputError};
 use std::path::Path;
 
 /// One cylinder's channels, one value per control sample. `NaN` marks "not estimated".
@@ -132,32 +132,29 @@ impl Recording {
     /// `c{i}_measured_m, c{i}_position_m, c{i}_velocity_m_s, c{i}_velocity_est_m_s,
     /// c{i}_accel_m_s2, c{i}_accel_est_m_s2, c{i}_command_v, c{i}_cap_pressure_pa,
     /// c{i}_rod_pressure_pa, c{i}_disturbance_m_s3, c{i}_disturbance_est_m_s3`; an estimate the
-    /// controller does not make is an empty field.
-    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        write!(w, "time_s,reference_m")?;
+    /// controller does not make is an empty field. Numbers in their shortest round-trip form.
+    pub fn write_csv(&self, path: &Path) -> Result<(), OutputError> {
+        let mut header = vec!["time_s".to_string(), "reference_m".to_string()];
         for (i, c) in self.cylinders.iter().enumerate() {
-            for (name, _) in c.columns() {
-                write!(w, ",c{}_{name}", i + 1)?;
-            }
+            header.extend(
+                c.columns()
+                    .iter()
+                    .map(|(name, _)| format!("c{}_{name}", i + 1)),
+            );
         }
-        writeln!(w)?;
+        let mut t = CsvTable::create(path, &header)?;
         let cols: Vec<_> = self.cylinders.iter().map(|c| c.columns()).collect();
         for k in 0..self.len() {
-            write!(w, "{:.6},{:.9}", self.time_s[k], self.reference_m[k])?;
+            t.f64(self.time_s[k])?;
+            t.f64(self.reference_m[k])?;
             for c in &cols {
                 for (_, v) in c {
-                    let x = v[k];
-                    if x.is_nan() {
-                        write!(w, ",")?;
-                    } else {
-                        write!(w, ",{x:.9e}")?;
-                    }
+                    t.f64(v[k])?;
                 }
             }
-            writeln!(w)?;
+            t.end_row()?;
         }
-        w.flush()
+        t.flush()
     }
 
     pub(crate) fn trace_mut(&mut self, i: usize) -> &mut CylinderTrace {

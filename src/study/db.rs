@@ -8,9 +8,34 @@
 use super::case_metrics::{column_names, CaseMetrics, Column};
 use super::{Case, CaseResult, Study, StudyError};
 use crate::face::FaceMetrics;
-use rusqlite::{params, Connection, OptionalExtension};
+use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
+
+/// The layout version this facetwin writes and reads (`PRAGMA user_version`). 0 is the
+/// unversioned layout of earlier builds, migrated on opening for writing.
+pub const SCHEMA_VERSION: i64 = 1;
+
+/// The version of facetwin that writes a database, kept in `meta.facetwin_version` and mixed
+/// into the study's fingerprint.
+pub const FACETWIN_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// What `meta.facetwin_version` says in a database migrated from the unversioned layout.
+pub const UNKNOWN_VERSION: &str = "unknown (written before schema version 1)";
+
+/// The migrations, in order: entry k takes a database from version k to k + 1.
+const MIGRATIONS: [fn(&rusqlite::Transaction) -> rusqlite::Result<()>; 1] = [migrate_0_to_1];
+
+/// 0 → 1: the tables stay as they are; the build that wrote the results is recorded as
+/// unknown, so resuming such a study with this build is refused instead of mixing results.
+fn migrate_0_to_1(tx: &rusqlite::Transaction) -> rusqlite::Result<()> {
+    tx.execute(
+        "INSERT OR IGNORE INTO meta (key, value) \
+         SELECT 'facetwin_version', ?1 WHERE EXISTS (SELECT 1 FROM meta WHERE key = 'study_hash')",
+        [UNKNOWN_VERSION],
+    )?;
+    Ok(())
+}
 
 fn schema() -> String {
     let cols = |columns: &[Column]| {
@@ -45,6 +70,74 @@ fn schema() -> String {
     )
 }
 
+/// `path` as an SQLite URI that opens it read-only (`mode=ro`), with the characters a URI
+/// reserves percent-encoded.
+fn read_only_uri(path: &Path) -> String {
+    let mut uri = String::from("file:");
+    for b in path.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            uri.push(char::from(b));
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri.push_str("?mode=ro");
+    uri
+}
+
+fn no_database(path: &Path) -> StudyError {
+    StudyError::Db {
+        path: path.to_path_buf(),
+        message: "no such results database".into(),
+    }
+}
+
+/// `PRAGMA user_version`.
+fn schema_version(conn: &Connection) -> rusqlite::Result<i64> {
+    conn.pragma_query_value(None, "user_version", |r| r.get(0))
+}
+
+fn has_table(conn: &Connection, name: &str) -> rusqlite::Result<bool> {
+    conn.query_row(
+        "SELECT EXISTS (SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?1)",
+        [name],
+        |r| r.get(0),
+    )
+}
+
+/// The tables and their columns, in order.
+fn layout(conn: &Connection) -> rusqlite::Result<Vec<(String, Vec<String>)>> {
+    let mut out = Vec::new();
+    for table in ["meta", "cases", "params", "cycles", "pulls", "offsets"] {
+        let mut st = conn.prepare("SELECT name FROM pragma_table_info(?1)")?;
+        let cols = st
+            .query_map([table], |r| r.get(0))?
+            .collect::<rusqlite::Result<Vec<String>>>()?;
+        out.push((table.to_string(), cols));
+    }
+    Ok(out)
+}
+
+/// Whether an unversioned database has the tables and columns of version 1 (the only
+/// unversioned layout this facetwin migrates); the message says which table differs.
+fn check_layout(conn: &Connection) -> Result<(), String> {
+    let expected = Connection::open_in_memory()
+        .and_then(|m| m.execute_batch(&schema()).map(|()| m))
+        .and_then(|m| layout(&m))
+        .map_err(|e| e.to_string())?;
+    let found = layout(conn).map_err(|e| e.to_string())?;
+    for ((table, want), (_, have)) in expected.iter().zip(&found) {
+        if want != have {
+            return Err(format!(
+                "an unversioned database (schema version 0) whose table `{table}` is not \
+                 the layout facetwin {FACETWIN_VERSION} migrates (columns {have:?}): it cannot \
+                 be read"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The text of a parameter value: strings bare, everything else as TOML writes it.
 pub fn value_text(v: &toml::Value) -> String {
     match v {
@@ -69,9 +162,10 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The fingerprint of a study: its base scenario and every case's parameters and seed.
+/// The fingerprint of a study: the facetwin version, its base scenario and every case's
+/// parameters and seed.
 pub fn study_hash(study: &Study, cases: &[Case]) -> String {
-    let mut text = study.base_text.clone();
+    let mut text = format!("facetwin {FACETWIN_VERSION}\n{}", study.base_text);
     for c in cases {
         text.push_str(&format!("\n{}|{}", c.id, c.describe()));
     }
@@ -85,7 +179,8 @@ pub struct ResultsDb {
 }
 
 impl ResultsDb {
-    /// Open (creating it and its tables if needed).
+    /// Open for writing, creating it and its tables if needed and migrating a database of an
+    /// older layout to [`SCHEMA_VERSION`]; a database of a newer facetwin is refused.
     pub fn open(path: &Path) -> Result<Self, StudyError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| StudyError::Db {
@@ -97,35 +192,103 @@ impl ResultsDb {
             path: path.to_path_buf(),
             message: format!("cannot open: {e}"),
         })?;
+        let mut db = Self {
+            conn,
+            path: path.to_path_buf(),
+        };
+        db.check_not_newer()?;
+        db.conn
+            .execute_batch("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;")
+            .map_err(|e| db.err(e))?;
+        db.upgrade()?;
+        Ok(db)
+    }
+
+    /// Open an existing database for writing (an error if there is none or it holds no study).
+    pub fn open_existing(path: &Path) -> Result<Self, StudyError> {
+        if !path.is_file() {
+            return Err(no_database(path));
+        }
+        let db = Self::open(path)?;
+        db.require_study()?;
+        Ok(db)
+    }
+
+    /// Open an existing database read-only (`SQLITE_OPEN_READ_ONLY`): nothing in it changes,
+    /// not even its journal mode. An unversioned database of the current layout is read as it
+    /// is; one of a newer facetwin is refused.
+    pub fn open_read_only(path: &Path) -> Result<Self, StudyError> {
+        if !path.is_file() {
+            return Err(no_database(path));
+        }
+        let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let conn = Connection::open_with_flags(path, flags).map_err(|e| StudyError::Db {
+            path: path.to_path_buf(),
+            message: format!("cannot open read-only: {e}"),
+        })?;
         let db = Self {
             conn,
             path: path.to_path_buf(),
         };
-        db.conn
-            .execute_batch(&format!(
-                "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL; {}",
-                schema()
-            ))
-            .map_err(|e| db.err(e))?;
+        if db.check_not_newer()? == 0 {
+            check_layout(&db.conn).map_err(|m| db.err(m))?;
+        }
+        db.require_study()?;
         Ok(db)
     }
 
-    /// Open an existing database (an error if there is none).
-    pub fn open_existing(path: &Path) -> Result<Self, StudyError> {
-        if !path.is_file() {
-            return Err(StudyError::Db {
-                path: path.to_path_buf(),
-                message: "no such results database".into(),
+    fn require_study(&self) -> Result<(), StudyError> {
+        if self.meta("study_hash")?.is_none() {
+            return Err(self.err("holds no study (was it written by `facetwin study run`?)"));
+        }
+        Ok(())
+    }
+
+    /// The layout version (`PRAGMA user_version`), refused when newer than this facetwin's.
+    fn check_not_newer(&self) -> Result<i64, StudyError> {
+        let found = schema_version(&self.conn).map_err(|e| self.err(e))?;
+        if found > SCHEMA_VERSION {
+            return Err(StudyError::NewerDatabase {
+                path: self.path.clone(),
+                found,
+                supported: SCHEMA_VERSION,
             });
         }
-        let db = Self::open(path)?;
-        if db.meta("study_hash")?.is_none() {
-            return Err(StudyError::Db {
-                path: path.to_path_buf(),
-                message: "holds no study (was it written by `facetwin study run`?)".into(),
-            });
+        Ok(found)
+    }
+
+    /// Bring the layout to [`SCHEMA_VERSION`] in one transaction: a new database gets the
+    /// tables, an older one its migrations.
+    fn upgrade(&mut self) -> Result<(), StudyError> {
+        let path = self.path.clone();
+        let e = |e: rusqlite::Error| StudyError::Db {
+            path: path.clone(),
+            message: format!("migrating the database: {e}"),
+        };
+        let tx = self
+            .conn
+            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+            .map_err(e)?;
+        let found = schema_version(&tx).map_err(e)?;
+        if found == SCHEMA_VERSION {
+            return Ok(());
         }
-        Ok(db)
+        if found == 0 && !has_table(&tx, "cases").map_err(e)? {
+            tx.execute_batch(&schema()).map_err(e)?;
+        } else {
+            if found == 0 {
+                check_layout(&tx).map_err(|message| StudyError::Db {
+                    path: path.clone(),
+                    message,
+                })?;
+            }
+            for migrate in &MIGRATIONS[found as usize..] {
+                migrate(&tx).map_err(e)?;
+            }
+        }
+        tx.pragma_update(None, "user_version", SCHEMA_VERSION)
+            .map_err(e)?;
+        tx.commit().map_err(e)
     }
 
     fn err(&self, e: impl std::fmt::Display) -> StudyError {
@@ -143,8 +306,29 @@ impl ResultsDb {
             .map_err(|e| self.err(e))
     }
 
-    /// Record `study` as this database's study, or check it is the one already recorded.
+    /// The facetwin version that wrote the study's results (`None` before a study is bound).
+    pub fn facetwin_version(&self) -> Result<Option<String>, StudyError> {
+        if self.meta("study_hash")?.is_none() {
+            return Ok(None);
+        }
+        Ok(Some(
+            self.meta("facetwin_version")?
+                .unwrap_or_else(|| UNKNOWN_VERSION.to_string()),
+        ))
+    }
+
+    /// Record `study` as this database's study, or check it is the one already recorded by
+    /// this facetwin version.
     pub fn bind_study(&mut self, study: &Study, cases: &[Case]) -> Result<(), StudyError> {
+        if let Some(stored) = self.facetwin_version()? {
+            if stored != FACETWIN_VERSION {
+                return Err(StudyError::OtherBuild {
+                    path: self.path.clone(),
+                    stored,
+                    running: FACETWIN_VERSION.to_string(),
+                });
+            }
+        }
         let hash = study_hash(study, cases);
         match self.meta("study_hash")? {
             Some(h) if h == hash => Ok(()),
@@ -173,6 +357,7 @@ impl ResultsDb {
                 })?;
                 for (k, v) in [
                     ("study_hash", hash),
+                    ("facetwin_version", FACETWIN_VERSION.to_string()),
                     ("study_name", study.name.clone()),
                     ("axes", serde_json::to_string(&axes).unwrap_or_default()),
                     ("definition", definition.to_string()),
@@ -195,18 +380,29 @@ impl ResultsDb {
         }
     }
 
-    /// Ids of the cases stored.
+    /// Ids of the cases stored. A stored case whose id, design point, replicate or seed
+    /// cannot be read is an error naming it (not a case to run again).
     pub fn finished_ids(&self) -> Result<HashSet<u64>, StudyError> {
         let mut st = self
             .conn
-            .prepare("SELECT id FROM cases")
+            .prepare("SELECT id, point, replicate, seed FROM cases ORDER BY id")
             .map_err(|e| self.err(e))?;
-        let ids = st
-            .query_map([], |r| r.get::<_, i64>(0))
-            .map_err(|e| self.err(e))?
-            .filter_map(Result::ok)
-            .map(|i| i as u64)
-            .collect();
+        let mut rows = st.query([]).map_err(|e| self.err(e))?;
+        let mut ids = HashSet::new();
+        while let Some(r) = rows.next().map_err(|e| self.err(e))? {
+            let id = r
+                .get::<_, i64>(0)
+                .map_or_else(|_| "?".into(), |i| i.to_string());
+            for (k, column) in ["id", "point", "replicate", "seed"].iter().enumerate() {
+                r.get::<_, i64>(k).map_err(|e| {
+                    self.err(format!(
+                        "table `cases`, row {id}: `{column}` cannot be read ({e}); the \
+                         database is damaged: repair or remove that row"
+                    ))
+                })?;
+            }
+            ids.insert(r.get::<_, i64>(0).map_err(|e| self.err(e))? as u64);
+        }
         Ok(ids)
     }
 
@@ -350,12 +546,26 @@ impl ResultsDb {
         Ok(v)
     }
 
-    /// Copy every case of `other` that this database lacks (both must hold the same study).
-    /// Returns how many were copied.
+    /// Copy every case of `other` that this database lacks (both must hold the same study,
+    /// written by the same facetwin version). `other` is opened read-only and attached
+    /// read-only: nothing in it changes. Returns how many were copied.
     pub fn merge_from(&mut self, other: &Path) -> Result<usize, StudyError> {
-        let src = Self::open_existing(other)?;
+        let src = Self::open_read_only(other)?;
         let theirs = src.meta("study_hash")?;
+        let their_build = src.facetwin_version()?.unwrap_or_default();
         let mine = self.meta("study_hash")?;
+        if let Some(my_build) = self.facetwin_version()? {
+            if my_build != their_build {
+                return Err(StudyError::Db {
+                    path: other.to_path_buf(),
+                    message: format!(
+                        "holds results of facetwin {their_build}, {} those of facetwin \
+                         {my_build}: results of two builds are not merged",
+                        self.path.display()
+                    ),
+                });
+            }
+        }
         let tx = self.conn.transaction().map_err(|e| StudyError::Db {
             path: self.path.clone(),
             message: e.to_string(),
@@ -365,32 +575,27 @@ impl ResultsDb {
             path: path.clone(),
             message: format!("merging {}: {e}", other.display()),
         };
-        match (&mine, &theirs) {
-            (Some(a), Some(b)) if a != b => {
+        if let (Some(a), Some(b)) = (&mine, &theirs) {
+            if a != b {
                 return Err(StudyError::Db {
                     path: other.to_path_buf(),
                     message: format!(
                         "holds another study (fingerprint {b}) than {} ({a})",
                         self.path.display()
                     ),
-                })
+                });
             }
-            (None, _) => {
-                tx.execute(
-                    "ATTACH DATABASE ?1 AS src",
-                    [other.to_string_lossy().as_ref()],
-                )
+        }
+        tx.execute("ATTACH DATABASE ?1 AS src", [read_only_uri(other)])
+            .map_err(e)?;
+        if mine.is_none() {
+            tx.execute("INSERT INTO meta SELECT * FROM src.meta", [])
                 .map_err(e)?;
-                tx.execute("INSERT INTO meta SELECT * FROM src.meta", [])
-                    .map_err(e)?;
-            }
-            _ => {
-                tx.execute(
-                    "ATTACH DATABASE ?1 AS src",
-                    [other.to_string_lossy().as_ref()],
-                )
-                .map_err(e)?;
-            }
+            tx.execute(
+                "INSERT OR IGNORE INTO meta (key, value) VALUES ('facetwin_version', ?1)",
+                [&their_build],
+            )
+            .map_err(e)?;
         }
         drop(src);
         tx.execute_batch(
@@ -524,82 +729,51 @@ impl CaseRow {
     }
 }
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 /// Write one CSV row per case: id, design point, replicate, seed, each axis, the outcome, the
 /// [`CaseMetrics`], and the case's wall time (`wall_secs`, the only timing column).
 pub fn export_csv(db: &ResultsDb, csv: &Path) -> Result<usize, StudyError> {
+    use crate::output::CsvTable;
     let axes = db.axes()?;
     let rows = db.rows()?;
-    let mut out = String::new();
-    let mut header: Vec<String> = ["id", "point", "replicate", "seed"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    header.extend(axes.iter().cloned());
-    header.extend(
-        [
-            "controller",
-            "supports",
-            "stable",
-            "error",
-            "cycles_done",
-            "simulated_s",
-            "steps",
-            "events",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    header.extend(CaseMetrics::COLUMNS.iter().map(|c| c.name.to_string()));
-    header.push("wall_secs".into());
-    out.push_str(
-        &header
-            .iter()
-            .map(|h| csv_field(h))
-            .collect::<Vec<_>>()
-            .join(","),
-    );
-    out.push('\n');
-    let num = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-    for r in &rows {
-        let mut f: Vec<String> = vec![
-            r.id.to_string(),
-            r.point.to_string(),
-            r.replicate.to_string(),
-            r.seed.to_string(),
-        ];
-        for a in &axes {
-            f.push(r.param(a).map(|p| p.value.clone()).unwrap_or_default());
-        }
-        f.push(r.controller.clone().unwrap_or_default());
-        f.push(r.supports.map(|s| s.to_string()).unwrap_or_default());
-        f.push(u8::from(r.stable).to_string());
-        f.push(r.error.clone().unwrap_or_default());
-        f.push(r.cycles_done.to_string());
-        f.push(r.simulated_s.to_string());
-        f.push(r.steps.to_string());
-        f.push(r.events.to_string());
-        f.extend(r.metrics.values(&CaseMetrics::COLUMNS).map(num));
-        f.push(r.wall_secs.to_string());
-        out.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
-        out.push('\n');
-    }
+    let mut header: Vec<&str> = vec!["id", "point", "replicate", "seed"];
+    header.extend(axes.iter().map(String::as_str));
+    header.extend([
+        "controller",
+        "supports",
+        "stable",
+        "error",
+        "cycles_done",
+        "simulated_s",
+        "steps",
+        "events",
+    ]);
+    header.extend(CaseMetrics::COLUMNS.iter().map(|c| c.name));
+    header.push("wall_secs");
     if let Some(dir) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| crate::output::OutputError::Io {
-            path: dir.to_path_buf(),
-            source: e,
-        })?;
+        std::fs::create_dir_all(dir).map_err(crate::output::OutputError::io(dir))?;
     }
-    std::fs::write(csv, out).map_err(|e| crate::output::OutputError::Io {
-        path: csv.to_path_buf(),
-        source: e,
-    })?;
+    let mut t = CsvTable::create(csv, &header)?;
+    for r in &rows {
+        for v in [r.id, r.point, r.replicate, r.seed] {
+            t.int(v)?;
+        }
+        for a in &axes {
+            t.text(r.param(a).map_or("", |p| p.value.as_str()))?;
+        }
+        t.text(r.controller.as_deref().unwrap_or_default())?;
+        t.opt_int(r.supports)?;
+        t.int(u8::from(r.stable))?;
+        t.text(r.error.as_deref().unwrap_or_default())?;
+        t.int(r.cycles_done)?;
+        t.f64(r.simulated_s)?;
+        t.int(r.steps)?;
+        t.int(r.events)?;
+        for v in r.metrics.values(&CaseMetrics::COLUMNS) {
+            t.opt_f64(v)?;
+        }
+        t.f64(r.wall_secs)?;
+        t.end_row()?;
+    }
+    t.flush()?;
     Ok(rows.len())
 }

@@ -85,6 +85,46 @@ pub enum StudyError {
         /// What went wrong.
         message: String,
     },
+    /// A database written by a newer facetwin (a layout version this one does not know).
+    #[error(
+        "{path}: written by a newer facetwin (database schema version {found}; facetwin {} \
+         reads versions up to {supported}): open it with that facetwin",
+        db::FACETWIN_VERSION
+    )]
+    NewerDatabase {
+        /// The database file.
+        path: PathBuf,
+        /// Its `PRAGMA user_version`.
+        found: i64,
+        /// The newest this facetwin reads ([`db::SCHEMA_VERSION`]).
+        supported: i64,
+    },
+    /// Resuming a study whose results another facetwin version wrote.
+    #[error(
+        "{path}: holds results of facetwin {stored}, this is facetwin {running}: resuming would \
+         mix the results of two builds; resume with facetwin {stored} or use a new --db"
+    )]
+    OtherBuild {
+        /// The database file.
+        path: PathBuf,
+        /// The version that wrote it (`meta.facetwin_version`).
+        stored: String,
+        /// This facetwin's version.
+        running: String,
+    },
+    /// Storing a case failed: `study run` stopped there, starting no further case; the cases
+    /// stored before are kept.
+    #[error(
+        "{source}; the run stopped: {stored} cases stored by this run, {not_started} not started"
+    )]
+    Stopped {
+        /// The write error.
+        source: Box<StudyError>,
+        /// Cases this run stored before the error.
+        stored: usize,
+        /// Pending cases that never started.
+        not_started: usize,
+    },
     /// A `--shard` that is not K/N with 1 ≤ K ≤ N.
     #[error("--shard {0}: must be K/N with 1 ≤ K ≤ N (e.g. 3/8)")]
     Shard(String),
@@ -194,7 +234,9 @@ pub struct RunOptions {
 }
 
 /// Run every case of `study` in `shard` that `db_path` does not hold yet, in parallel, storing
-/// each as it finishes (one transaction per case).
+/// each as it finishes (one transaction per case). A write error stops the run at once: no
+/// further case starts, those in flight are dropped, and [`StudyError::Stopped`] says how many
+/// were stored.
 pub fn run(study: &Study, db_path: &Path, opts: &RunOptions) -> Result<RunSummary, StudyError> {
     use rayon::prelude::*;
     let start = std::time::Instant::now();
@@ -227,21 +269,27 @@ pub fn run(study: &Study, db_path: &Path, opts: &RunOptions) -> Result<RunSummar
             message: format!("cannot start the worker threads: {e}"),
         })?;
     let (tx, rx) = std::sync::mpsc::channel::<CaseResult>();
+    // Set on a write error: workers start no further case.
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let started = std::sync::atomic::AtomicUsize::new(0);
     let mut write_error = None;
+    let mut stored = 0;
     std::thread::scope(|scope| {
-        let pending = &pending;
+        let (pending, stop, started) = (&pending, &stop, &started);
         scope.spawn(move || {
             pool.install(|| {
                 pending.par_iter().for_each_with(tx, |tx, case| {
+                    use std::sync::atomic::Ordering;
+                    if stop.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    started.fetch_add(1, Ordering::SeqCst);
                     // The receiver only goes away when writing failed: stop quietly then.
                     let _ = tx.send(run_case(study, case));
                 })
             })
         });
         for result in rx {
-            if write_error.is_some() {
-                continue;
-            }
             summary.ran += 1;
             summary.case_secs += result.wall_secs;
             if !result.ok() {
@@ -253,16 +301,23 @@ pub fn run(study: &Study, db_path: &Path, opts: &RunOptions) -> Result<RunSummar
                     result.failure().unwrap_or_default()
                 ));
             }
-            if let Err(e) = db.insert(&result) {
-                write_error = Some(e);
-            }
             bar.inc(1);
+            if let Err(e) = db.insert(&result) {
+                stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                write_error = Some(e);
+                break; // drops the receiver: results still in flight are not stored
+            }
+            stored += 1;
         }
     });
     bar.finish_and_clear();
     summary.wall_secs = start.elapsed().as_secs_f64();
     match write_error {
-        Some(e) => Err(e),
+        Some(e) => Err(StudyError::Stopped {
+            source: Box::new(e),
+            stored,
+            not_started: pending.len() - started.into_inner(),
+        }),
         None => Ok(summary),
     }
 }

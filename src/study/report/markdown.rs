@@ -1,5 +1,5 @@
 //! The report's text: Markdown (`report.md`) and the same as a self-contained HTML page
-//! (`report.html`).
+//! (`report.html`, rendered by pulldown-cmark).
 
 use super::{describe, quantile, Cases};
 use std::fmt::Write as _;
@@ -99,104 +99,22 @@ pub(super) fn markdown(cases: &Cases, figures: &[(String, String)]) -> String {
     md
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
-fn inline(s: &str) -> String {
-    // `code` and **bold**, on escaped text
-    let mut out = String::new();
-    let mut code = false;
-    for (k, part) in escape(s).split('`').enumerate() {
-        if k > 0 {
-            out.push_str(if code { "</code>" } else { "<code>" });
-            code = !code;
-        }
-        let mut bold = false;
-        for (j, p) in part.split("**").enumerate() {
-            if j > 0 {
-                out.push_str(if bold { "</b>" } else { "<b>" });
-                bold = !bold;
-            }
-            out.push_str(p);
-        }
-    }
-    out
-}
-
-/// The report's Markdown as a self-contained HTML page (headings, lists, tables, images).
+/// The report's Markdown as a self-contained HTML page: CommonMark with tables, rendered by
+/// pulldown-cmark, in a page with a small style sheet.
 pub(super) fn markdown_to_html(title: &str, md: &str) -> String {
+    use pulldown_cmark::{html, Event, Options, Parser};
+    let mut escaped_title = String::new();
+    html::push_html(
+        &mut escaped_title,
+        std::iter::once(Event::Text(title.into())),
+    );
     let mut h = format!(
-        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>Study {}</title>\n<style>\
+        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>Study {escaped_title}</title>\n<style>\
          body{{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.4}}\
          table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}\
-         img{{max-width:100%}}</style></head><body>\n",
-        escape(title)
+         img{{max-width:100%}}</style></head><body>\n"
     );
-    let mut in_table = false;
-    let mut in_list = false;
-    for line in md.lines() {
-        let t = line.trim();
-        if in_table && !t.starts_with('|') {
-            h.push_str("</table>\n");
-            in_table = false;
-        }
-        if in_list && !t.starts_with("- ") {
-            h.push_str("</ul>\n");
-            in_list = false;
-        }
-        if let Some(x) = t.strip_prefix("### ") {
-            let _ = writeln!(h, "<h3>{}</h3>", inline(x));
-        } else if let Some(x) = t.strip_prefix("## ") {
-            let _ = writeln!(h, "<h2>{}</h2>", inline(x));
-        } else if let Some(x) = t.strip_prefix("# ") {
-            let _ = writeln!(h, "<h1>{}</h1>", inline(x));
-        } else if t.starts_with('|') {
-            if t.starts_with("|---") {
-                continue;
-            }
-            let tag = if in_table { "td" } else { "th" };
-            if !in_table {
-                h.push_str("<table>\n");
-                in_table = true;
-            }
-            let cells: Vec<String> = t
-                .trim_matches('|')
-                .split('|')
-                .map(|c| format!("<{tag}>{}</{tag}>", inline(c.trim())))
-                .collect();
-            let _ = writeln!(h, "<tr>{}</tr>", cells.concat());
-        } else if let Some(x) = t.strip_prefix("- ") {
-            if !in_list {
-                h.push_str("<ul>\n");
-                in_list = true;
-            }
-            let _ = writeln!(h, "<li>{}</li>", inline(x));
-        } else if let Some(rest) = t.strip_prefix("![") {
-            if let Some((alt, src)) = rest.split_once("](") {
-                let src = src.trim_end_matches(')');
-                let _ = writeln!(
-                    h,
-                    "<p><img src=\"{}\" alt=\"{}\"></p>",
-                    escape(src),
-                    escape(alt)
-                );
-            }
-        } else if t.starts_with("([SVG](") {
-            let src = t.trim_start_matches("([SVG](").trim_end_matches("))");
-            let _ = writeln!(h, "<p><a href=\"{}\">SVG</a></p>", escape(src));
-        } else if !t.is_empty() {
-            let _ = writeln!(h, "<p>{}</p>", inline(t));
-        }
-    }
-    if in_table {
-        h.push_str("</table>\n");
-    }
-    if in_list {
-        h.push_str("</ul>\n");
-    }
+    html::push_html(&mut h, Parser::new_ext(md, Options::ENABLE_TABLES));
     h.push_str("</body></html>\n");
     h
 }

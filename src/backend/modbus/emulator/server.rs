@@ -44,7 +44,7 @@ impl Drop for Service {
         let mut s = self.shared.lock();
         if s.writer.is_some_and(|w| w.id == self.connection.id) {
             s.writer = None;
-            log::info!(
+            tracing::info!(
                 "rig emulator: writer {} disconnected; the next to write becomes the writer",
                 self.connection.peer
             );

@@ -78,13 +78,13 @@ impl State {
         let me = from.connection;
         match self.writer {
             None => {
-                log::info!("rig emulator: {} is the writer", me.peer);
+                tracing::info!("rig emulator: {} is the writer", me.peer);
                 self.writer = Some(me);
                 Ok(())
             }
             Some(w) if w.id == me.id => Ok(()),
             Some(w) if self.only_safe_outputs(req) => {
-                log::info!(
+                tracing::info!(
                     "rig emulator: safe-state write from {} accepted while {} is the writer",
                     me.peer,
                     w.peer
@@ -94,14 +94,14 @@ impl State {
             Some(w) => {
                 self.refused_writes += 1;
                 if from.refused.fetch_add(1, Ordering::Relaxed) == 0 {
-                    log::warn!(
+                    tracing::warn!(
                         "rig emulator: write from {} refused (server device busy): {} is the \
                          writer",
                         me.peer,
                         w.peer
                     );
                 } else {
-                    log::trace!("rig emulator: write from {} refused", me.peer);
+                    tracing::trace!("rig emulator: write from {} refused", me.peer);
                 }
                 Err(ExceptionCode::ServerDeviceBusy)
             }

@@ -1,5 +1,10 @@
 //! Writing a run's results: `timeseries.csv` (see [`crate::sim::Recording::write_csv`]) and
-//! `metrics.json` (see [`crate::metrics::RunMetrics`]).
+//! `metrics.json` (see [`crate::metrics::RunMetrics`]). Every CSV table goes through
+//! [`CsvTable`].
+
+pub mod csv_table;
+
+pub use csv_table::CsvTable;
 
 use crate::metrics::RunMetrics;
 use crate::sim::Recording;
@@ -46,7 +51,7 @@ impl OutputError {
 pub fn write_run(dir: &Path, rec: &Recording, metrics: &RunMetrics) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(OutputError::io(dir))?;
     let csv = dir.join("timeseries.csv");
-    rec.write_csv(&csv).map_err(OutputError::io(&csv))?;
+    rec.write_csv(&csv)?;
     write_json(&dir.join("metrics.json"), metrics)
 }
 
