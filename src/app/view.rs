@@ -3,7 +3,7 @@
 //! there is no display).
 
 use super::AppError;
-use crate::face::scene::{overview_camera, FaceScene};
+use crate::face::scene::{face_camera, FaceScene};
 use crate::face::{FaceScenario, FaceSim};
 use crate::render::{self, CameraSpec, DemoFace, SceneSource, ScriptStep, WindowOptions};
 use crate::render::{WindowOutcome, SUPPORT_PITCH_M};
@@ -14,15 +14,17 @@ use std::path::Path;
 pub struct FaceView {
     /// The face to draw (stepped by the renderer).
     pub source: Box<dyn SceneSource>,
-    /// The camera that shows the whole face.
+    /// The camera the window and the snapshot start with: the face's first view, or an
+    /// overview of the demo face.
     pub camera: CameraSpec,
     /// The window title.
     pub title: String,
 }
 
-/// A face's twin as the renderer's source, with its overview camera and a window title.
+/// A face's twin as the renderer's source, with its first view
+/// ([`crate::face::scene::face_camera`]) and a window title.
 pub fn face_scene(cfg: FaceScenario) -> Result<FaceView, AppError> {
-    let camera = overview_camera(cfg.supports);
+    let camera = face_camera(&cfg);
     let title = format!("facetwin — {}", cfg.name);
     let path = cfg.source.clone();
     let sim = FaceSim::new(cfg).map_err(|source| AppError::Building { path, source })?;
@@ -63,7 +65,7 @@ pub fn read_script(script: Option<&Path>) -> Result<Option<Vec<ScriptStep>>, App
 }
 
 /// `facetwin snapshot`: the frame of `scenario` (or the demo face) at simulated time `at_s`,
-/// seen by `camera` (default: the overview), written to the PNG `out`.
+/// seen by `camera` (default: the face's first view, the demo face's overview), written to the PNG `out`.
 pub fn snapshot(
     scenario: Option<&Path>,
     demo_supports: usize,
@@ -104,7 +106,7 @@ pub struct ViewOptions<'a> {
     pub script: Option<&'a Path>,
     /// Window size [logical px].
     pub size: (u32, u32),
-    /// Camera (default: the overview).
+    /// Camera (default: the face's first view, the demo face's overview).
     pub camera: Option<CameraSpec>,
     /// At most this many MSAA samples.
     pub max_msaa_samples: Option<u32>,

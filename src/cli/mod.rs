@@ -199,7 +199,7 @@ pub(crate) struct SnapshotArgs {
     /// Image size, WIDTHxHEIGHT px (1 to 8192 a side).
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub(crate) size: (u32, u32),
-    /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: an overview.
+    /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: the face's first view, an overview of the demo face.
     #[arg(long, value_parser = CameraSpec::parse, allow_hyphen_values = true)]
     pub(crate) camera: Option<CameraSpec>,
 }
@@ -217,7 +217,7 @@ pub(crate) struct ViewArgs {
     /// Window size, WIDTHxHEIGHT logical px (1 to 8192 a side).
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub(crate) size: (u32, u32),
-    /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: an overview.
+    /// eye_x,eye_y,eye_z,target_x,target_y,target_z (m); default: the face's first view, an overview of the demo face.
     #[arg(long, value_parser = CameraSpec::parse, allow_hyphen_values = true)]
     pub(crate) camera: Option<CameraSpec>,
     /// Where the headless fallback writes its picture.

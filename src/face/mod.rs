@@ -2,6 +2,7 @@
 //! force element driven by the core's plant and controllers, the advance cycle and its
 //! sequencer, and face-straightness metrics.
 
+pub mod coal;
 pub mod config;
 pub mod cycle;
 pub mod floor;

@@ -1,9 +1,10 @@
 //! The face twin as a [`SceneSource`] for the renderer: every collider of every support and pan
 //! becomes an instance of one mesh prototype per URDF collision solid (the supports share their
-//! prototypes, so a 300-support face is a handful of instanced draws), plus the conveyor and
-//! support lines.
+//! prototypes, so a 300-support face is a handful of instanced draws), plus the coal face (the
+//! cut wall, one block per support), the shearer, and the conveyor and support lines.
 
 use super::run::FaceSim;
+use super::world::PITCH_M;
 use crate::render::{Instance, Line, RenderScene, SceneSource, Shape, ShapeKind, SupportInfo};
 use crate::scenario::ControllerKind;
 use glam::{Mat4, Quat};
@@ -16,8 +17,28 @@ pub struct FaceScene {
     prototypes: Vec<(usize, usize, usize)>,
     /// Each prototype's pose in its body's frame (cylinders turned from rapier's y to z).
     body_from_shape: Vec<Mat4>,
+    /// Prototypes of the coal block in front of a support, the shearer body and its drum.
+    coal: usize,
+    shearer: usize,
+    drum: usize,
     scene: RenderScene,
 }
+
+/// The coal's colour (RGBA, 0–1): dark blue-grey, lighter than the background.
+pub const COAL_RGBA: [f32; 4] = [0.30, 0.30, 0.35, 1.0];
+/// The shearer's colour: teal, unlike any support part.
+pub const SHEARER_RGBA: [f32; 4] = [0.15, 0.65, 0.60, 1.0];
+/// Depth of the drawn coal block behind the wall [m].
+const COAL_DEPTH_M: f32 = 1.0;
+/// The shearer body's half extents [m] and its centre's height [m]: a thin-seam machine, low on
+/// the pans (top 0.6 m), so that the first view sees the conveyor past it.
+pub const SHEARER_HALF_EXTENTS_M: [f32; 3] =
+    [0.45, (super::coal::SHEARER_LENGTH_M / 2.0) as f32, 0.15];
+/// See [`SHEARER_HALF_EXTENTS_M`].
+pub const SHEARER_Z_M: f32 = 0.45;
+/// A cutting drum: radius and half width [m] (its axis along x, its width the web).
+const DRUM_RADIUS_M: f32 = 0.5;
+const DRUM_HALF_WIDTH_M: f32 = 0.3;
 
 /// The display colour of a link by the part it is (RGBA, 0–1): pans dark, legs red, rams and
 /// push bar blue, canopy and caving shield yellow, the rest steel grey.
@@ -80,10 +101,37 @@ impl FaceScene {
                 });
             }
         }
+        let roof_m = sim.cfg.roof_height_m as f32;
+        let mut add = |kind, rgba| {
+            shapes.push(Shape { kind, rgba });
+            shapes.len() - 1
+        };
+        let coal = add(
+            ShapeKind::Box {
+                half_extents_m: [COAL_DEPTH_M / 2.0, (PITCH_M / 2.0) as f32, roof_m / 2.0],
+            },
+            COAL_RGBA,
+        );
+        let shearer = add(
+            ShapeKind::Box {
+                half_extents_m: SHEARER_HALF_EXTENTS_M,
+            },
+            SHEARER_RGBA,
+        );
+        let drum = add(
+            ShapeKind::Cylinder {
+                radius_m: DRUM_RADIUS_M,
+                half_length_m: DRUM_HALF_WIDTH_M,
+            },
+            SHEARER_RGBA,
+        );
         let mut me = Self {
             sim,
             prototypes,
             body_from_shape,
+            coal,
+            shearer,
+            drum,
             scene: RenderScene {
                 shapes,
                 ground_extent_m: 0.0,
@@ -114,6 +162,7 @@ impl FaceScene {
                 });
             }
         }
+        self.add_coal_and_shearer();
         let (bases, pans) = self.sim.lines();
         let line = |l: &[(f64, f64)], rgba| Line {
             points_m: l
@@ -137,6 +186,74 @@ impl FaceScene {
         self.scene.ground_extent_m = (n as f32 * 1.5 * 0.5 + 10.0).max(20.0);
     }
 }
+
+impl FaceScene {
+    /// The coal block in front of every support (its face at the cut wall) and the shearer:
+    /// its body on the pans, its leading drum high in the cut, its trailing drum low.
+    fn add_coal_and_shearer(&mut self) {
+        use super::coal;
+        let sim = &self.sim;
+        let roof_m = sim.cfg.roof_height_m as f32;
+        let place = |shape, t: [f32; 3], r: Quat| Instance {
+            shape,
+            world_from_shape: Mat4::from_rotation_translation(r, t.into()),
+            tint: None,
+            pick_id: crate::render::NO_PICK,
+        };
+        for (y, x) in coal::wall_line(sim) {
+            self.scene.instances.push(place(
+                self.coal,
+                [x as f32 + COAL_DEPTH_M / 2.0, y as f32, roof_m / 2.0],
+                Quat::IDENTITY,
+            ));
+        }
+        let (x, y) = (coal::shearer_x_m(sim) as f32, coal::shearer_y_m(sim) as f32);
+        self.scene
+            .instances
+            .push(place(self.shearer, [x, y, SHEARER_Z_M], Quat::IDENTITY));
+        let drum_x = x + coal::PAN_FACE_SIDE_M as f32 + DRUM_HALF_WIDTH_M;
+        let ahead = SHEARER_HALF_EXTENTS_M[1] + DRUM_RADIUS_M;
+        let along_x = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        for (dy, z) in [(ahead, roof_m - DRUM_RADIUS_M), (-ahead, DRUM_RADIUS_M)] {
+            self.scene
+                .instances
+                .push(place(self.drum, [drum_x, y + dy, z], along_x));
+        }
+    }
+}
+
+/// The first view of a face: standing on the face side, beyond the first support at working
+/// height, between the conveyor and the coal, looking along the face at the legs, the rams and
+/// the conveyor of the first supports. Derived from the face's layout (support pitch, the
+/// conveyor's place), so it fits any number of supports.
+pub fn face_camera(cfg: &super::FaceScenario) -> crate::render::CameraSpec {
+    let first_y = -(cfg.supports.saturating_sub(1) as f64) * PITCH_M / 2.0;
+    let eye_x = super::coal::initial_wall_x_m(cfg) - FIRST_VIEW_WALL_GAP_M;
+    crate::render::CameraSpec {
+        eye_m: [
+            eye_x as f32,
+            (first_y - FIRST_VIEW_BACK_M) as f32,
+            FIRST_VIEW_EYE_Z_M,
+        ],
+        target_m: [
+            FIRST_VIEW_TARGET_X_M,
+            (first_y + FIRST_VIEW_AHEAD_M) as f32,
+            FIRST_VIEW_TARGET_Z_M,
+        ],
+        fov_y_deg: 45.0,
+    }
+}
+
+/// The first view's eye: this far in front of the uncut wall [m], this far beyond the first
+/// support along the face [m], at this height [m] (working height, under the canopies).
+const FIRST_VIEW_WALL_GAP_M: f64 = 0.25;
+const FIRST_VIEW_BACK_M: f64 = 4.25;
+const FIRST_VIEW_EYE_Z_M: f32 = 1.0;
+/// The point it looks at: behind the legs [m], this far along the face from the first support
+/// [m], at this height [m].
+const FIRST_VIEW_TARGET_X_M: f32 = -1.0;
+const FIRST_VIEW_AHEAD_M: f64 = 3.75;
+const FIRST_VIEW_TARGET_Z_M: f32 = 0.8;
 
 /// An overview of an `n`-support face as the twin lays it out (centred on y = 0).
 pub fn overview_camera(n: usize) -> crate::render::CameraSpec {
