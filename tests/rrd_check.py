@@ -5,14 +5,23 @@ Checks, each counted as passed or failed:
   - `rerun rrd verify FILE` succeeds (the file decodes and has its footer);
   - every --entity is present; every --static entity has a static (timeless) Boxes3D,
     Cylinders3D or Mesh3D;
-  - the `sim_time` timeline has --rows rows (default: the number of rows in --csv);
+  - the `sim_time` timeline has --rows rows (default: the number of rows in --csv; with
+    --csv-rows-at-least, at least that many: poses sampled at instants of their own add rows);
   - each --compare ENTITY=COLUMN scalar series equals the CSV column sample by sample
     (matched on time), to |a - b| <= tol + rtol * |b|; an empty CSV field must have no sample;
+  - each --compare-latest ENTITY=COLUMN@TOL: at every CSV time the latest sample logged at or
+    before it (what the viewer shows) is within TOL of the CSV value (a series logged only
+    when it changed by more than its resolution);
+  - the file carries a blueprint (rerun's viewer layout, a store of its own) with a view of
+    each --blueprint-view CLASS:NAME (class as rerun names it, e.g. Spatial3D, TimeSeries; NAME a
+    part of the view's name), and each --blueprint-query entity in some view's contents;
   - every --text entity has at least one text line, containing --text-contains if given.
 
 Usage:
   rrd_check.py RUN.rrd [--csv timeseries.csv] [--rows N] [--entity PATH]... [--static PATH]...
-               [--compare ENTITY=COLUMN]... [--text PATH] [--text-contains S] [--verify-only]
+               [--compare ENTITY=COLUMN]... [--compare-latest ENTITY=COLUMN@TOL]...
+               [--blueprint-view CLASS:NAME]... [--blueprint-query PATH]...
+               [--text PATH] [--text-contains S] [--verify-only]
 
 Ends with the line "N passed, M failed"; exits non-zero when anything failed.
 """
@@ -20,6 +29,7 @@ Ends with the line "N passed, M failed"; exits non-zero when anything failed.
 from __future__ import annotations
 
 import argparse
+import bisect
 import csv
 import math
 import subprocess
@@ -88,6 +98,44 @@ def scalar_series(store, entity: str) -> dict[int, float]:
     return series
 
 
+def blueprint_views(path: Path) -> list[tuple[str, str, list[str]]] | None:
+    """(class, name, content queries) of every view in the file's blueprint; None without one."""
+    import rerun as rr
+
+    reader = rr.experimental.RrdReader(str(path))
+    blueprints = reader.blueprints()
+    if not blueprints:
+        return None
+    store = reader.stream(store=blueprints[0]).collect()
+    df = store.reader(index="blueprint").to_pandas()
+
+    def first(column: str) -> str | None:
+        if column not in df.columns:
+            return None
+        for v in df[column]:
+            if v is not None and len(v):
+                return str(v[0])
+        return None
+
+    def all_values(column: str) -> list[str]:
+        if column not in df.columns:
+            return []
+        return [str(q) for v in df[column] if v is not None for q in v]
+
+    views = []
+    for column in df.columns:
+        if column.endswith(":ViewBlueprint:class_identifier"):
+            view = column.split(":", 1)[0]
+            views.append(
+                (
+                    first(column) or "",
+                    first(f"{view}:ViewBlueprint:display_name") or "",
+                    all_values(f"{view}/ViewContents:ViewContents:query"),
+                )
+            )
+    return views
+
+
 def static_shapes(store, entity: str) -> list[str]:
     """The shape archetypes (Boxes3D, Cylinders3D, Mesh3D) logged statically at `entity`."""
     df = store.reader(index=None, contents=entity).to_pandas()
@@ -107,6 +155,10 @@ def main() -> int:
     ap.add_argument("--entity", action="append", default=[])
     ap.add_argument("--static", action="append", default=[])
     ap.add_argument("--compare", action="append", default=[], metavar="ENTITY=COLUMN")
+    ap.add_argument("--csv-rows-at-least", action="store_true")
+    ap.add_argument("--compare-latest", action="append", default=[], metavar="ENTITY=COLUMN@TOL")
+    ap.add_argument("--blueprint-view", action="append", default=[], metavar="CLASS:NAME")
+    ap.add_argument("--blueprint-query", action="append", default=[], metavar="PATH")
     ap.add_argument("--text", action="append", default=[])
     ap.add_argument("--text-contains")
     ap.add_argument("--tol", type=float, default=1e-6, help="absolute tolerance")
@@ -143,7 +195,10 @@ def main() -> int:
     expected_rows = args.rows if args.rows is not None else (len(csv_times) if args.csv else None)
     if expected_rows is not None:
         n = store.reader(index=TIMELINE).count()
-        c.check(n == expected_rows, f"{n} rows on the {TIMELINE} timeline", f"expected {expected_rows}")
+        if args.csv_rows_at_least and args.rows is None:
+            c.check(n >= expected_rows, f"{n} rows on the {TIMELINE} timeline", f"expected at least {expected_rows}")
+        else:
+            c.check(n == expected_rows, f"{n} rows on the {TIMELINE} timeline", f"expected {expected_rows}")
 
     for spec in args.compare:
         entity, _, column = spec.partition("=")
@@ -168,6 +223,46 @@ def main() -> int:
             f"{entity} == csv {column} ({len(got)} samples)",
             f"{len(bad)} mismatches, first {bad[:3]}; {len(got)} logged vs {expected} in csv",
         )
+
+    for spec in args.compare_latest:
+        entity, _, rest = spec.partition("=")
+        column, _, tol = rest.partition("@")
+        if column not in csv_columns:
+            c.check(False, f"{entity} ~ csv {column}", f"no column {column} in {args.csv}")
+            continue
+        got = sorted(scalar_series(store, entity).items())
+        times = [t for t, _ in got]
+        bad = []
+        for t, field in zip(csv_times, csv_columns[column]):
+            if field == "":
+                continue
+            k = bisect.bisect_right(times, time_key_s(t)) - 1
+            have = got[k][1] if k >= 0 else None
+            if have is None or abs(have - float(field)) > float(tol):
+                bad.append(f"t={t}: shown {have} csv {field}")
+        c.check(
+            bool(got) and not bad,
+            f"{entity} shows csv {column} within {tol} ({len(got)} samples for {len(csv_times)} rows)",
+            f"{len(bad)} mismatches, first {bad[:3]}",
+        )
+
+    if args.blueprint_view or args.blueprint_query:
+        views = blueprint_views(args.rrd)
+        c.check(views is not None, "a blueprint is stored", "the file holds no blueprint store")
+        views = views or []
+        for spec in args.blueprint_view:
+            cls, _, name = spec.partition(":")
+            c.check(
+                any(v[0] == cls and name in v[1] for v in views),
+                f"blueprint view {cls} named *{name}*",
+                f"views: {[(v[0], v[1]) for v in views]}",
+            )
+        for query in args.blueprint_query:
+            c.check(
+                any(any(query in q for q in v[2]) for v in views),
+                f"blueprint view showing {query}",
+                f"contents: {[v[2] for v in views]}",
+            )
 
     for entity in args.text:
         df = store.reader(index=TIMELINE, contents=entity).to_pandas()

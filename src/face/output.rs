@@ -37,6 +37,11 @@ pub trait FaceObserver {
     fn start(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
     /// Every `log_every_steps` steps.
     fn log(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
+    /// After every physics step, before [`Self::log`] on a logged one (the rerun log samples
+    /// poses at its own rate here); nothing by default.
+    fn step(&mut self, _sim: &FaceSim) -> Result<(), OutputError> {
+        Ok(())
+    }
     /// Once, after the last step (also after an error, with what was reached).
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
 }
@@ -215,6 +220,14 @@ pub fn run_face(
     let mut result = Ok(());
     while !sim.finished() {
         sim.step();
+        for o in observers.iter_mut() {
+            if let Err(e) = o.step(sim) {
+                result = Err(e.into());
+            }
+        }
+        if result.is_err() {
+            break;
+        }
         if sim.steps() % every == 0 {
             if !sim.all_finite() {
                 result = Err(FaceRunError::Diverged {

@@ -277,6 +277,93 @@ impl RunLogger {
         self.send_columns(entity, times_s, steps, columns)
     }
 
+    /// Log a whole pose series at once: `world_from_body` is `poses[k]` at
+    /// `sim_time = times_s[k]` and `step = steps[k]` (one chunk instead of a row per pose,
+    /// the viewer's efficient path). Ignores the time set by [`Self::set_time`].
+    pub fn log_pose_series(
+        &self,
+        entity: &str,
+        times_s: &[f64],
+        steps: &[i64],
+        poses: &[Pose],
+    ) -> Result<(), LogError> {
+        if times_s.len() != poses.len() || steps.len() != poses.len() {
+            return Err(invalid(
+                entity,
+                "pose series, times and steps differ in length".to_owned(),
+            ));
+        }
+        if let Some(bad) = poses.iter().find(|p| !p.is_valid()) {
+            return Err(invalid(
+                entity,
+                format!("world_from_body {bad:?} is not a valid pose"),
+            ));
+        }
+        let columns = rerun::Transform3D::update_fields()
+            .with_many_translation(poses.iter().map(|p| p.translation_m))
+            .with_many_quaternion(poses.iter().map(Pose::rerun_quaternion))
+            .columns_of_unit_batches()
+            .map_err(|source| LogError::Serialize {
+                entity: entity.to_owned(),
+                source,
+            })?;
+        self.send_columns(entity, times_s, steps, columns)
+    }
+
+    /// Send a viewer layout (a rerun blueprint) with the recording, active at once and the
+    /// default for the application id: a `.rrd` then opens arranged as `blueprint` says.
+    pub fn send_blueprint(&self, blueprint: &rerun::blueprint::Blueprint) -> Result<(), LogError> {
+        blueprint
+            .send(
+                &self.stream,
+                rerun::blueprint::BlueprintActivation {
+                    make_active: true,
+                    make_default: true,
+                },
+            )
+            .map_err(|source| LogError::Log {
+                entity: "blueprint".to_owned(),
+                source,
+            })
+    }
+
+    /// Log a whole polyline series at once: `strips_m[k]` (world [m]) at `sim_time =
+    /// times_s[k]` and `step = steps[k]`, drawn in `rgba` (logged once, statically).
+    pub fn log_line_strip_series(
+        &self,
+        entity: &str,
+        times_s: &[f64],
+        steps: &[i64],
+        strips_m: &[Vec<[f32; 3]>],
+        rgba: [u8; 4],
+    ) -> Result<(), LogError> {
+        if times_s.len() != strips_m.len() || steps.len() != strips_m.len() {
+            return Err(invalid(
+                entity,
+                "line strip series, times and steps differ in length".to_owned(),
+            ));
+        }
+        if strips_m.iter().flatten().flatten().any(|v| !v.is_finite()) {
+            return Err(invalid(
+                entity,
+                "line strip has a non-finite point".to_owned(),
+            ));
+        }
+        let colour = rerun::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
+        self.log_static(
+            entity,
+            &rerun::LineStrips3D::update_fields().with_colors([colour]),
+        )?;
+        let columns = rerun::LineStrips3D::update_fields()
+            .with_strips(strips_m.iter().map(|s| s.iter().copied()))
+            .columns_of_unit_batches()
+            .map_err(|source| LogError::Serialize {
+                entity: entity.to_owned(),
+                source,
+            })?;
+        self.send_columns(entity, times_s, steps, columns)
+    }
+
     fn send_columns(
         &self,
         entity: &str,

@@ -26,6 +26,8 @@ pub(super) struct FaceFile {
     pub(super) max_duration_s: f64,
     #[serde(default = "default_log_every")]
     pub(super) log_every_steps: usize,
+    #[serde(default = "default_log_pose_rate")]
+    pub(super) log_pose_rate_hz: f64,
     #[serde(default)]
     pub(super) urdf: UrdfSection,
     #[serde(default)]
@@ -116,6 +118,10 @@ fn default_max_duration() -> f64 {
 }
 fn default_log_every() -> usize {
     10
+}
+
+fn default_log_pose_rate() -> f64 {
+    super::DEFAULT_LOG_POSE_RATE_HZ
 }
 
 /// `[urdf]`: the support and pan URDF files (see [`super::FaceScenario::support_urdf`]).

@@ -26,6 +26,12 @@ pub const MAX_PHYSICS_DT_S: f64 = 0.005;
 pub const MAX_PHYSICS_STEPS: f64 = 5e7;
 /// Longest logging period [physics steps] (0 logs every step, as 1 does).
 pub const MAX_LOG_EVERY_STEPS: usize = 1_000_000;
+/// Rate at which the rerun log samples the bodies' poses [Hz of simulated time] by default:
+/// above the 25–30 Hz at which a replay looks continuous.
+pub const DEFAULT_LOG_POSE_RATE_HZ: f64 = 30.0;
+/// Highest pose sampling rate of the rerun log [Hz]; above the physics rate it samples every
+/// step.
+pub const MAX_LOG_POSE_RATE_HZ: f64 = 1000.0;
 /// Shortest pull or push of the advance sequence [s]: a 0.6 m step in 0.1 s would take
 /// 6 m/s, about ten times the fastest the shipped ram's valve moves it even unloaded.
 pub const MIN_MOVE_DURATION_S: f64 = 0.1;
@@ -187,6 +193,9 @@ pub struct FaceScenario {
     pub max_duration_s: f64,
     /// Log to rerun / CSV every this many physics steps.
     pub log_every_steps: usize,
+    /// The rerun log samples the bodies' poses at this rate of simulated time [Hz] (each body
+    /// only when it has moved since its last logged pose).
+    pub log_pose_rate_hz: f64,
     /// Support URDF.
     pub support_urdf: PathBuf,
     /// Pan URDF.

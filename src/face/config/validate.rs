@@ -17,7 +17,8 @@ use super::file::{
 use super::{
     leg_params, AdvanceConfig, AlignmentConfig, FaceScenario, FrictionDistribution, LegConfig,
     RamDisturbance, MAX_CORRECTIONS, MAX_CYCLES, MAX_GROUP_SIZE, MAX_LOG_EVERY_STEPS,
-    MAX_PHYSICS_DT_S, MAX_PHYSICS_STEPS, MAX_SUPPORTS, MIN_MOVE_DURATION_S, MIN_PHYSICS_DT_S,
+    MAX_LOG_POSE_RATE_HZ, MAX_PHYSICS_DT_S, MAX_PHYSICS_STEPS, MAX_SUPPORTS, MIN_MOVE_DURATION_S,
+    MIN_PHYSICS_DT_S,
 };
 use crate::face::world::{PAN_YAW_LIMIT_RAD, PITCH_M};
 use crate::hydraulics::YieldValve;
@@ -37,6 +38,7 @@ struct Timing {
     settle_s: f64,
     max_duration_s: f64,
     log_every_steps: usize,
+    log_pose_rate_hz: f64,
 }
 
 /// `[floor]`'s friction draw under the bases, checked.
@@ -69,6 +71,7 @@ impl FaceScenario {
             settle_s: timing.settle_s,
             max_duration_s: timing.max_duration_s,
             log_every_steps: timing.log_every_steps.max(1),
+            log_pose_rate_hz: timing.log_pose_rate_hz,
             support_urdf: resolve(&raw.urdf.support),
             pan_urdf: resolve(&raw.urdf.pan),
             friction_mean: floor.mean,
@@ -247,12 +250,19 @@ fn timing(c: &Checker<'_>, raw: &FaceFile) -> Result<Timing, ScenarioError> {
         0,
         MAX_LOG_EVERY_STEPS,
     )?;
+    let log_pose_rate_hz = c.within(
+        "log_pose_rate_hz",
+        raw.log_pose_rate_hz,
+        0.0,
+        MAX_LOG_POSE_RATE_HZ,
+    )?;
     Ok(Timing {
         physics_dt_s,
         hydraulic_substep_s,
         settle_s,
         max_duration_s,
         log_every_steps,
+        log_pose_rate_hz,
     })
 }
 
