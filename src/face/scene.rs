@@ -300,10 +300,21 @@ impl SceneSource for FaceScene {
             cap_pressure_pa: s.ram_cap_pa,
             rod_pressure_pa: s.ram_rod_pa,
             command_v: s.ram_command_v,
+            reference_m: s.ram_stroke_m + s.ram_error_m,
             error_m: s.ram_error_m,
             straightness_m: offsets[i],
             leg_pressure_pa: s.leg_caps_pa[0].max(s.leg_caps_pa[1]),
+            leg_pressures_pa: s.leg_caps_pa,
             controller: self.sim.controller_kind(i),
+        })
+    }
+
+    fn face_line_offsets_m(&self) -> Option<crate::render::FaceLineOffsets> {
+        let (bases, pans) = self.sim.lines();
+        Some(crate::render::FaceLineOffsets {
+            y_m: bases.iter().map(|(y, _)| *y).collect(),
+            bases_m: super::straightness::lsq_offsets_m(&bases),
+            pans_m: super::straightness::lsq_offsets_m(&pans),
         })
     }
 

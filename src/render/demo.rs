@@ -366,9 +366,11 @@ impl SceneSource for DemoFace {
             cap_pressure_pa: 25.0e6 + 2.0e6 * (0.25 * self.time_s + 0.35 * i as f64).cos(),
             rod_pressure_pa: 1.2e6,
             command_v: (error_m / 0.01 * 10.0).clamp(-10.0, 10.0),
+            reference_m: f64::from(self.leg_stroke_m(i)) + error_m,
             error_m,
             straightness_m: f64::from(self.pose(i).base_x_m) - mean_base_x,
             leg_pressure_pa: 20.0e6 + 4.0e6 * (0.25 * self.time_s + 0.35 * i as f64).sin(),
+            leg_pressures_pa: [20.0e6 + 4.0e6 * (0.25 * self.time_s + 0.35 * i as f64).sin(); 2],
             controller: self.controllers[i],
         })
     }

@@ -30,9 +30,13 @@ pub use error::RenderError;
 pub use gpu::Gpu;
 pub use mesh::{Mesh, Vertex};
 pub use offscreen::{Offscreen, RgbaImage, OFFSCREEN_FORMAT};
+pub use panel::{PlotHistory, HISTORY_S};
 pub use pick::{pick_pixel, pick_ray};
 pub use renderer::{InstanceStyle, SceneRenderer, DEPTH_FORMAT, MSAA_SAMPLES};
-pub use scene::{Instance, Line, RenderScene, SceneSource, Shape, ShapeKind, SupportInfo, NO_PICK};
+pub use scene::{
+    FaceLineOffsets, Instance, Line, RenderScene, SceneSource, Shape, ShapeKind, SupportInfo,
+    NO_PICK,
+};
 pub use script::{parse_script, read_script, ScriptStep};
 pub use snapshot::{advance_to, render_image, snapshot, write_png};
 pub use window::{display_present, try_open_window, WindowOptions, WindowOutcome};

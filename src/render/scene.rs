@@ -107,14 +107,30 @@ pub struct SupportInfo {
     pub rod_pressure_pa: f64,
     /// Valve command, V.
     pub command_v: f64,
+    /// The stroke's reference, m.
+    pub reference_m: f64,
     /// Reference minus measured stroke, m.
     pub error_m: f64,
     /// Offset of the support from the straight face line (along x), m.
     pub straightness_m: f64,
     /// The higher of its two legs' cap pressures, Pa.
     pub leg_pressure_pa: f64,
+    /// Each leg's cap pressure (left, right), Pa.
+    pub leg_pressures_pa: [f64; 2],
     /// Which controller drives it.
     pub controller: ControllerKind,
+}
+
+/// Where the bases and pans stand against their straight lines (see
+/// [`SceneSource::face_line_offsets_m`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaceLineOffsets {
+    /// Each support's place along the face, m.
+    pub y_m: Vec<f64>,
+    /// Each base's offset from the bases' line, m.
+    pub bases_m: Vec<f64>,
+    /// Each pan's offset from the pans' line, m.
+    pub pans_m: Vec<f64>,
 }
 
 /// A world that can be drawn and stepped: the face twin, or [`super::DemoFace`].
@@ -129,6 +145,12 @@ pub trait SceneSource {
     fn support_count(&self) -> usize;
     /// State of support `i`, `None` if out of range.
     fn support_info(&self, i: usize) -> Option<SupportInfo>;
+    /// Each base's and each pan's offset from its least-squares line along the face (towards
+    /// the coal), m, with the supports' positions along the face, m; `None` where the source
+    /// has no face line.
+    fn face_line_offsets_m(&self) -> Option<FaceLineOffsets> {
+        None
+    }
     /// A point the camera may follow ('F'), e.g. the shearer or the advancing support.
     fn follow_point_m(&self) -> Option<[f32; 3]> {
         None

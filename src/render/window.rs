@@ -1,8 +1,9 @@
 //! The interactive viewer: a winit window with a wgpu surface and an egui overlay.
 //!
 //! Each frame: take the next script step (if any) → step the source by the
-//! elapsed time × speed (fixed 1/60 s under a script) → follow → update and
-//! draw the scene → draw the overlay → present. Input becomes
+//! elapsed time × speed (fixed 1/60 s under a script) → record the selected support's
+//! sample for the live plots → follow → update and draw the scene → draw the overlay →
+//! present. Input becomes
 //! [`Action`]s applied by [`ViewState`].
 
 use std::collections::VecDeque;
@@ -221,6 +222,7 @@ impl Gfx {
         &mut self,
         source: &mut dyn SceneSource,
         view: &ViewState,
+        history: &panel::PlotHistory,
         fps: f32,
     ) -> Result<bool, RenderError> {
         let frame = match self.surface.get_current_texture() {
@@ -256,7 +258,7 @@ impl Gfx {
         let input = overlay.state.take_egui_input(&self.window);
         let output = overlay
             .ctx
-            .run_pass(input, |ctx| panel::draw(ctx, view, &*source, fps));
+            .run_pass(input, |ctx| panel::draw(ctx, view, &*source, history, fps));
         overlay
             .state
             .handle_platform_output(&self.window, output.platform_output);
@@ -320,6 +322,7 @@ struct App {
     source: Box<dyn SceneSource>,
     opts: WindowOptions,
     view: ViewState,
+    history: panel::PlotHistory,
     gfx: Option<Gfx>,
     mouse: Mouse,
     script: Option<VecDeque<ScriptStep>>,
@@ -343,6 +346,7 @@ impl App {
             script: opts.script.clone().map(VecDeque::from),
             opts,
             view: ViewState::new(OrbitCamera::from_spec(&spec)),
+            history: panel::PlotHistory::default(),
             gfx: None,
             mouse: Mouse::default(),
             wait_frames: 0,
@@ -420,6 +424,7 @@ impl App {
         }
         self.run_script();
         self.advance_sim(real_dt);
+        self.history.record(self.view.selected, &*self.source);
         self.view.follow_step(self.source.as_mut(), 0.15);
         if self.view.quit {
             println!("frames: {}", self.frames);
@@ -429,7 +434,7 @@ impl App {
         let Some(gfx) = self.gfx.as_mut() else {
             return;
         };
-        match gfx.draw(self.source.as_mut(), &self.view, self.fps) {
+        match gfx.draw(self.source.as_mut(), &self.view, &self.history, self.fps) {
             Ok(true) => self.frames += 1,
             Ok(false) => {}
             Err(e) => {
