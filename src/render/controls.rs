@@ -286,7 +286,8 @@ impl ViewState {
         (!points.is_empty()).then(|| points.iter().sum::<Vec3>() / points.len() as f32)
     }
 
-    /// A pixel showing support `i`: the top of its tallest solid, nudged inside.
+    /// A pixel showing support `i`: the first point of its solids (the top, then the centre of
+    /// each, highest first) where a click picks it; else the first in view.
     fn support_pixel(
         &self,
         source: &mut dyn SceneSource,
@@ -294,28 +295,43 @@ impl ViewState {
         viewport_px: (u32, u32),
     ) -> Option<[f32; 2]> {
         let scene = source.scene();
-        let top = scene
+        // the support's solids from the highest down, each by the top of its box and its
+        // centre: the first of those points that a click would pick (from a low camera the
+        // canopy's top is hidden and a nearer support's solid may lie in front of it)
+        let mut solids: Vec<_> = scene
             .instances
             .iter()
             .filter(|inst| inst.pick_id as usize == i && inst.pick_id != NO_PICK)
-            .max_by(|a, b| {
-                a.world_from_shape
-                    .w_axis
-                    .z
-                    .total_cmp(&b.world_from_shape.w_axis.z)
-            })?;
-        let h = scene
-            .shapes
-            .get(top.shape)
-            .map_or(0.0, |s| s.kind.half_extents_m()[2]);
-        let p = top
-            .world_from_shape
-            .transform_point3(Vec3::new(0.0, 0.0, h * 0.9));
-        let [x, y] = self
-            .camera
-            .project(p, viewport_px.0 as f32, viewport_px.1 as f32)?;
-        let inside = x >= 0.0 && y >= 0.0 && x < viewport_px.0 as f32 && y < viewport_px.1 as f32;
-        inside.then_some([x, y])
+            .collect();
+        solids.sort_by(|a, b| {
+            b.world_from_shape
+                .w_axis
+                .z
+                .total_cmp(&a.world_from_shape.w_axis.z)
+        });
+        let (w, h) = (viewport_px.0 as f32, viewport_px.1 as f32);
+        let mut in_view = solids.iter().flat_map(|inst| {
+            let half_z = scene
+                .shapes
+                .get(inst.shape)
+                .map_or(0.0, |s| s.kind.half_extents_m()[2]);
+            [0.9 * half_z, 0.0].map(|z| {
+                let p = inst
+                    .world_from_shape
+                    .transform_point3(Vec3::new(0.0, 0.0, z));
+                self.camera
+                    .project(p, w, h)
+                    .filter(|[x, y]| *x >= 0.0 && *y >= 0.0 && *x < w && *y < h)
+            })
+        });
+        let first = in_view.clone().flatten().next();
+        in_view
+            .find_map(|p| {
+                p.filter(|[x, y]| {
+                    pick_pixel(scene, &self.camera, *x, *y, viewport_px) == Some(i as u32)
+                })
+            })
+            .or(first)
     }
 
     /// Moves the camera target towards the follow point (or the selection) by `blend` (0..1).
