@@ -508,7 +508,7 @@ impl FaceObserver for RerunObserver {
 /// A logged pose is renewed when the body has moved by more than [`POSE_TOLERANCE_M`] or turned
 /// by more than about 2·[`POSE_TOLERANCE_RAD`]: a resting body's solver jitter and creep are not
 /// logged, a visible motion always is. Measured on the default face (30 supports, 271 s, poses
-/// at 30 Hz): 20 µm / 40 µrad wrote 40.6 MB, 0.2 mm / 0.4 mrad 32.7 MB, steps far below what
+/// at 30 Hz): 20 µm / 40 µrad wrote 40.6 MB, 0.2 mm / 0.4 mrad 32.9 MB, steps far below what
 /// the 3D view shows (the face lines, which show millimetres, keep 20 µm).
 const POSE_TOLERANCE_M: f32 = 2e-4;
 /// See [`POSE_TOLERANCE_M`] (quaternion components, ≈ half the angle in rad).

@@ -45,6 +45,12 @@
 //! simulated time), not every 1 kHz step. A whole series sent at once
 //! ([`RunLogger::log_scalar_series`]) goes at ≈ 2.6 M samples/s.
 //!
+//! Rows logged one by one are batched by rerun into chunks by wall time, a few rows each on a
+//! busy machine, and every chunk carries about 1.5 kB of schema: the face run gathers its
+//! samples and sends them as columns ([`RunLogger::log_scalar_series`],
+//! [`RunLogger::log_pose_series`], [`RunLogger::log_line_strip_series`]), which cut its
+//! recording from 332 MB to tens of MB. [`RunLogger::send_blueprint`] ships the viewer layout.
+//!
 //! # Entity paths
 //! World frame: right-handed, z up (as the URDF models), logged as `ViewCoordinates` at `/`.
 //! No transform is logged on `/face`, `/face/support/NNN` or `/face/pan`, so each body's
