@@ -227,11 +227,14 @@ pub fn run_face(
     let mut result = Ok(());
     while !sim.finished() {
         sim.step();
+        let start = std::time::Instant::now();
         for o in observers.iter_mut() {
             if let Err(e) = o.step(sim) {
                 result = Err(e.into());
             }
         }
+        sim.step_times_mut()
+            .add(super::run::timing::StepPhase::Logging, start.elapsed());
         if result.is_err() {
             break;
         }
