@@ -17,7 +17,10 @@ fn asset(p: &str) -> PathBuf {
 /// `facetwin run SCENARIO --headless --out DIR`, with `tunables` for glibc when given.
 fn run(scenario: &Path, out: &Path, tunables: Option<&str>) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_facetwin"));
-    cmd.args(["run", "--headless"]).arg(scenario).arg("--out").arg(out);
+    cmd.args(["run", "--headless"])
+        .arg(scenario)
+        .arg("--out")
+        .arg(out);
     match tunables {
         Some(t) => cmd.env("GLIBC_TUNABLES", t),
         None => cmd.env_remove("GLIBC_TUNABLES"),
@@ -30,7 +33,10 @@ fn same_files(a: &Path, b: &Path, files: &[&str]) {
     for f in files {
         let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         let y = std::fs::read(b.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
-        assert!(x == y, "{f} differs between glibc's FMA and generic libm paths");
+        assert!(
+            x == y,
+            "{f} differs between glibc's FMA and generic libm paths"
+        );
     }
 }
 
@@ -53,5 +59,9 @@ fn a_face_does_not_depend_on_the_libm_variant() {
     let (a, b) = (dir.path().join("default"), dir.path().join("generic"));
     run(&scenario, &a, None);
     run(&scenario, &b, Some(GENERIC_LIBM));
-    same_files(&a, &b, &["face_timeseries.csv", "cycles.csv", "metrics.json"]);
+    same_files(
+        &a,
+        &b,
+        &["face_timeseries.csv", "cycles.csv", "metrics.json"],
+    );
 }
