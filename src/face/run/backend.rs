@@ -122,17 +122,27 @@ impl Backend for FaceSim {
         }
         readings.t_s = t_s;
         for i in 0..n {
-            let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
             self.references[i] = self.reference(i, t_s);
+            // a ram's stroke is read only where it is under position control
             readings.positions_m[i] = if self.references[i].is_some() {
+                let q_m = self.face.supports[i].ram.state(&self.face.world.bodies).q_m;
                 self.sensors[i].measure(q_m)
             } else {
                 f64::NAN
             };
             readings.pressures[i] = Some(self.rams[i].pressures);
-            let legs = self.leg_states(i);
+            // a frozen support's legs stand still: their strokes are formed once per freeze
+            let legs_q_m = match (self.modes[i], self.frozen_leg_q_m[i]) {
+                (Mode::Frozen, Some(q_m)) => q_m,
+                (mode, _) => {
+                    let legs = self.leg_states(i);
+                    let q_m = [legs[0].q_m, legs[1].q_m];
+                    self.frozen_leg_q_m[i] = (mode == Mode::Frozen).then_some(q_m);
+                    q_m
+                }
+            };
             for k in 0..2 {
-                readings.positions_m[n + 2 * i + k] = legs[k].q_m;
+                readings.positions_m[n + 2 * i + k] = legs_q_m[k];
                 readings.pressures[n + 2 * i + k] = Some(self.legs[i][k].pressures);
             }
         }

@@ -145,6 +145,8 @@ pub struct FaceSim {
     pub roof: crate::face::roof::RoofMotion,
     /// Where the steps' wall time went.
     timing: timing::StepTimes,
+    /// A frozen support's leg strokes [m], formed when it was frozen (its bodies are fixed).
+    frozen_leg_q_m: Vec<Option<[f64; 2]>>,
 }
 
 /// A ram move that starts this step.
@@ -249,6 +251,7 @@ impl FaceSim {
                 cfg.seed,
             ),
             timing: timing::StepTimes::default(),
+            frozen_leg_q_m: vec![None; n],
             face,
             cfg,
         })
