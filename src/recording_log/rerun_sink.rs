@@ -232,24 +232,9 @@ impl RunLogger {
         steps: &[i64],
         values: &[f64],
     ) -> Result<(), LogError> {
-        if times_s.len() != values.len() || steps.len() != values.len() {
-            return Err(invalid(
-                entity,
-                format!(
-                    "series of {} values has {} times and {} steps",
-                    values.len(),
-                    times_s.len(),
-                    steps.len()
-                ),
-            ));
-        }
-        let columns = rerun::Scalars::new(values.iter().copied())
-            .columns_of_unit_batches()
-            .map_err(|source| LogError::Serialize {
-                entity: entity.to_owned(),
-                source,
-            })?;
-        self.send_columns(entity, times_s, steps, columns)
+        check_series(entity, "scalar", times_s, steps, values.len())?;
+        let columns = rerun::Scalars::new(values.iter().copied()).columns_of_unit_batches();
+        self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
     }
 
     /// Log a whole translation-only pose series at once: `world_from_body` is a translation
@@ -261,20 +246,11 @@ impl RunLogger {
         steps: &[i64],
         translations_m: &[[f32; 3]],
     ) -> Result<(), LogError> {
-        if times_s.len() != translations_m.len() || steps.len() != translations_m.len() {
-            return Err(invalid(
-                entity,
-                "translation series, times and steps differ in length".to_owned(),
-            ));
-        }
+        check_series(entity, "translation", times_s, steps, translations_m.len())?;
         let columns = rerun::Transform3D::update_fields()
             .with_many_translation(translations_m.iter().copied())
-            .columns_of_unit_batches()
-            .map_err(|source| LogError::Serialize {
-                entity: entity.to_owned(),
-                source,
-            })?;
-        self.send_columns(entity, times_s, steps, columns)
+            .columns_of_unit_batches();
+        self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
     }
 
     /// Log a whole pose series at once: `world_from_body` is `poses[k]` at
@@ -287,12 +263,7 @@ impl RunLogger {
         steps: &[i64],
         poses: &[Pose],
     ) -> Result<(), LogError> {
-        if times_s.len() != poses.len() || steps.len() != poses.len() {
-            return Err(invalid(
-                entity,
-                "pose series, times and steps differ in length".to_owned(),
-            ));
-        }
+        check_series(entity, "pose", times_s, steps, poses.len())?;
         if let Some(bad) = poses.iter().find(|p| !p.is_valid()) {
             return Err(invalid(
                 entity,
@@ -302,12 +273,8 @@ impl RunLogger {
         let columns = rerun::Transform3D::update_fields()
             .with_many_translation(poses.iter().map(|p| p.translation_m))
             .with_many_quaternion(poses.iter().map(Pose::rerun_quaternion))
-            .columns_of_unit_batches()
-            .map_err(|source| LogError::Serialize {
-                entity: entity.to_owned(),
-                source,
-            })?;
-        self.send_columns(entity, times_s, steps, columns)
+            .columns_of_unit_batches();
+        self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
     }
 
     /// Send a viewer layout (a rerun blueprint) with the recording, active at once and the
@@ -337,12 +304,7 @@ impl RunLogger {
         strips_m: &[Vec<[f32; 3]>],
         rgba: [u8; 4],
     ) -> Result<(), LogError> {
-        if times_s.len() != strips_m.len() || steps.len() != strips_m.len() {
-            return Err(invalid(
-                entity,
-                "line strip series, times and steps differ in length".to_owned(),
-            ));
-        }
+        check_series(entity, "line strip", times_s, steps, strips_m.len())?;
         if strips_m.iter().flatten().flatten().any(|v| !v.is_finite()) {
             return Err(invalid(
                 entity,
@@ -356,12 +318,8 @@ impl RunLogger {
         )?;
         let columns = rerun::LineStrips3D::update_fields()
             .with_strips(strips_m.iter().map(|s| s.iter().copied()))
-            .columns_of_unit_batches()
-            .map_err(|source| LogError::Serialize {
-                entity: entity.to_owned(),
-                source,
-            })?;
-        self.send_columns(entity, times_s, steps, columns)
+            .columns_of_unit_batches();
+        self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
     }
 
     fn send_columns(
@@ -448,6 +406,38 @@ impl RunLogger {
                 source,
             })
     }
+}
+
+/// A series of `rows` values must come with as many times and steps.
+fn check_series(
+    entity: &str,
+    what: &str,
+    times_s: &[f64],
+    steps: &[i64],
+    rows: usize,
+) -> Result<(), LogError> {
+    if times_s.len() == rows && steps.len() == rows {
+        return Ok(());
+    }
+    Err(invalid(
+        entity,
+        format!(
+            "{what} series of {rows} values has {} times and {} steps",
+            times_s.len(),
+            steps.len()
+        ),
+    ))
+}
+
+/// The columns of a series, or the serialisation error naming `entity`.
+fn serialized<T>(
+    entity: &str,
+    columns: Result<T, rerun::SerializationError>,
+) -> Result<T, LogError> {
+    columns.map_err(|source| LogError::Serialize {
+        entity: entity.to_owned(),
+        source,
+    })
 }
 
 fn invalid(entity: &str, reason: String) -> LogError {
