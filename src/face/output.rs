@@ -214,6 +214,25 @@ pub enum FaceRunError {
     },
 }
 
+/// Call `f` on every observer (each, even after one fails; the last error is returned), its
+/// wall time counted as the step's logging.
+fn each_observer(
+    sim: &mut FaceSim,
+    observers: &mut [&mut dyn FaceObserver],
+    f: impl Fn(&mut dyn FaceObserver, &FaceSim) -> Result<(), OutputError>,
+) -> Result<(), FaceRunError> {
+    let start = std::time::Instant::now();
+    let mut result = Ok(());
+    for o in observers.iter_mut() {
+        if let Err(e) = f(&mut **o, sim) {
+            result = Err(e.into());
+        }
+    }
+    sim.step_times_mut()
+        .add(super::run::timing::StepPhase::Logging, start.elapsed());
+    result
+}
+
 /// Run a built face to its end, calling the observers. On divergence or a write error, every
 /// observer still gets `finish` with what was reached before the error is returned.
 pub fn run_face(
@@ -227,14 +246,7 @@ pub fn run_face(
     let mut result = Ok(());
     while !sim.finished() {
         sim.step();
-        let start = std::time::Instant::now();
-        for o in observers.iter_mut() {
-            if let Err(e) = o.step(sim) {
-                result = Err(e.into());
-            }
-        }
-        sim.step_times_mut()
-            .add(super::run::timing::StepPhase::Logging, start.elapsed());
+        result = each_observer(sim, observers, |o, sim| o.step(sim));
         if result.is_err() {
             break;
         }
@@ -245,14 +257,7 @@ pub fn run_face(
                 });
                 break;
             }
-            let start = std::time::Instant::now();
-            for o in observers.iter_mut() {
-                if let Err(e) = o.log(sim) {
-                    result = Err(e.into());
-                }
-            }
-            sim.step_times_mut()
-                .add(super::run::timing::StepPhase::Logging, start.elapsed());
+            result = each_observer(sim, observers, |o, sim| o.log(sim));
             if result.is_err() {
                 break;
             }
