@@ -51,8 +51,11 @@ impl FaceSim {
             actuated?;
             self.advance(t_s, dt)
         });
-        let simulated = self.simulated_supports();
-        let push_only = self.modes.iter().filter(|m| **m == Mode::PushOnly).count();
+        let (simulated, push_only) = self.modes.iter().fold((0, 0), |(s, p), m| match m {
+            Mode::Frozen => (s, p),
+            Mode::PushOnly => (s + 1, p + 1),
+            Mode::Full => (s + 1, p),
+        });
         self.timing.count_step(simulated, push_only);
         if self.step % super::timing::WORLD_SAMPLE_STEPS == 0 {
             let w = &self.face.world;
