@@ -328,3 +328,51 @@ fn a_rig_refuses_the_ideal_reference() {
         "{stderr}"
     );
 }
+
+/// The model-based observer (`model_observer`), fed only the measured position and the command
+/// the valve got, finds a driven rod's velocity and acceleration: the paper's cylinder (12 t,
+/// the controller's model its own), retracting on a held −3 V then extending on +2 V against
+/// 10 kN of Coulomb friction the model does not know, settles on the true velocity within
+/// 0.1 mm/s and the true acceleration within 2 % of the run's peak, 0.3 s after each change of
+/// command (measured: 0.03 mm/s and 1.3 %).
+#[test]
+fn the_model_observer_finds_the_velocity_and_the_acceleration() {
+    use facetwin::hydraulics::CylinderPlant;
+    use facetwin::load::FrictionLoad;
+    let s = paper_scenario("model_observer = true\nmodel_observer_rad_s = 100.0");
+    let load = FrictionLoad {
+        friction_n: 10_000.0,
+        friction_velocity_m_s: 0.02,
+        disturbance_amplitude_n: 0.0,
+        disturbance_frequency_rad_s: 0.0,
+        disturbance_phase_rad: 0.0,
+    };
+    let mut plant = CylinderPlant::at_rest(s.plant, 0.4, 0.0);
+    let mut roc = RocController::new(s.roc_config());
+    roc.reset(0.4);
+    let t = s.control_period_s;
+    let steps = (2.0 / t) as usize;
+    let mut worst_v = 0.0_f64;
+    let mut worst_a = 0.0_f64;
+    let mut peak_a = 0.0_f64;
+    for k in 0..steps {
+        let ts = k as f64 * t;
+        let u = if ts < 1.0 { -3.0 } else { 2.0 };
+        let since_change = if ts < 1.0 { ts } else { ts - 1.0 };
+        let out = roc.update(&sample(ts, plant.state.position_m, None, None));
+        roc.observe_applied(u);
+        let est = out.state_estimate.expect("estimate");
+        let a = plant.acceleration_m_s2(ts, &load);
+        peak_a = peak_a.max(a.abs());
+        if since_change > 0.3 {
+            worst_v = worst_v.max((est[1] - plant.state.velocity_m_s).abs());
+            worst_a = worst_a.max((est[2] - a).abs());
+        }
+        plant.advance_by(ts, t, s.plant_substep_s, u, &load);
+    }
+    assert!(worst_v < 1e-4, "v̂ off by {worst_v} m/s");
+    assert!(
+        worst_a < 0.02 * peak_a,
+        "â off by {worst_a} m/s² (peak {peak_a})"
+    );
+}

@@ -131,6 +131,9 @@ pub struct RocConfig {
     /// Pressure feedback: the observer's bandwidth ω_o [rad/s] (`None`: off, the paper's
     /// output feedback).
     pub pressure_observer_rad_s: Option<f64>,
+    /// The model-based state observer in place of the differentiator: its bandwidth ω_m
+    /// [rad/s] (`None`: off, the paper's differentiator).
+    pub model_observer_rad_s: Option<f64>,
 }
 
 /// The ROC.
@@ -154,6 +157,11 @@ pub struct RocController {
     pending_adaptation: Option<(f64, f64)>,
     /// The pressure feedback's observer (`None` until the first pressures).
     observer: Option<ForceObserver>,
+    /// The model-based observer's state (ŷ, v̂, â, D̂) [m, m/s, m/s², m/s³] (`None` until the
+    /// first sample).
+    model_observer: Option<[f64; 4]>,
+    /// The command the valve got over the last period [V].
+    last_command_v: f64,
 }
 
 /// The error chain of eqs 16–23 at one sample, shared by the ROC and the ideal reference:
@@ -271,6 +279,8 @@ impl RocController {
             horizon_taylor,
             pending_adaptation: None,
             observer: None,
+            model_observer: None,
+            last_command_v: 0.0,
         }
     }
 
@@ -330,6 +340,49 @@ impl RocController {
         })
     }
 
+    /// The model-based observer's state (ŷ, v̂, â) at t and the same predicted to t + h, after
+    /// one step on the measured position `y_m` with the command of the last period; `None`
+    /// where it is off. `estimate` (the differentiator's) starts it.
+    ///
+    /// The extended state observer of eq 10 (beyond the paper: the paper's differentiator
+    /// knows nothing of the valve), all four poles at −ω_m, with ε = y − ŷ:
+    ///
+    /// dŷ/dt = v̂ + 4ω_m·ε,  dv̂/dt = â + 6ω_m²·ε,
+    /// dâ/dt = f_1·u + f_2·v̂ + f_3·â + H + D̂ + 4ω_m³·ε,  dD̂/dt = ω_m⁴·ε
+    ///
+    /// with f_1, f_2, f_3 and H of the nominal model at the observer's own state and the
+    /// command's direction (pressures inferred as the law infers them). So the valve's effect
+    /// on the acceleration is predicted, and only what the model misses (the load's changes,
+    /// D of eq 10) has to be found from the noisy position.
+    fn model_state(&mut self, y_m: f64, estimate: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
+        let w = self.cfg.model_observer_rad_s?;
+        let t = self.cfg.sample_period_s;
+        let u = self.last_command_v;
+        let x = self
+            .model_observer
+            .get_or_insert([estimate[0], estimate[1], estimate[2], 0.0]);
+        // explicit Euler in sub-steps of at most 0.1/ω_m, on the sample held over the period
+        let steps = (10.0 * w * t).ceil().max(1.0);
+        let dt = t / steps;
+        let (l1, l2, l3, l4) = (4.0 * w, 6.0 * w * w, 4.0 * w * w * w, w * w * w * w);
+        for _ in 0..steps as usize {
+            let st = self.model.state_terms(x[0], x[1], x[2]);
+            let positive = u >= 0.0;
+            let p = self.model.pressures_for_force_pa(st.force_n, positive);
+            let f1 = self.model.valve_term(&st, p, positive);
+            let jerk = f1 * u + st.f2 * x[1] + st.f3 * x[2] + st.h(p) + x[3];
+            let eps = if y_m.is_finite() { y_m - x[0] } else { 0.0 };
+            x[0] += dt * (x[1] + l1 * eps);
+            x[1] += dt * (x[2] + l2 * eps);
+            x[2] += dt * (jerk + l3 * eps);
+            x[3] += dt * l4 * eps;
+        }
+        let h = self.cfg.prediction_horizon_s;
+        let state = [x[0], x[1], x[2]];
+        let z = [x[0] + h * x[1] + 0.5 * h * h * x[2], x[1] + h * x[2], x[2]];
+        Some((state, z))
+    }
+
     /// ẑ_i(t + h) = Σ_{s ≥ i} h^{s−i}/(s−i)!·ẑ_s for i = 0, 1, 2, over all MAX_ORDER + 1 slots
     /// (those above the order hold zero), so the loops have a fixed length.
     fn predicted_state(&self) -> [f64; 3] {
@@ -360,9 +413,14 @@ impl Controller for RocController {
         self.nnc.reset();
         self.pending_adaptation = None;
         self.observer = None;
+        self.model_observer = None;
+        self.last_command_v = 0.0;
     }
 
     fn observe_applied(&mut self, applied_v: f64) {
+        if applied_v.is_finite() {
+            self.last_command_v = applied_v;
+        }
         if let Some((_, command_v)) = self.pending_adaptation {
             if (command_v - applied_v).abs() > APPLIED_TOLERANCE_V {
                 self.pending_adaptation = None;
@@ -394,6 +452,9 @@ impl Controller for RocController {
         let raw = self.hod.estimates();
         let mut estimate = [raw[0], raw[1], raw[2]];
         let mut z = self.predicted_state();
+        if let Some(m) = self.model_state(input.measured_position_m, estimate) {
+            (estimate, z) = m;
+        }
         let measured = self.pressure_state(y, input.measured_pressures, estimate);
         if let Some(o) = &measured {
             (estimate, z) = (o.state, o.predicted);
@@ -454,6 +515,7 @@ impl Controller for RocController {
         if c.nnc_enabled && unsat == u {
             self.pending_adaptation = Some((e3, u));
         }
+        self.last_command_v = u;
         ControlOutput {
             command_v: u,
             tracking: own,

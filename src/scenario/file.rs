@@ -342,6 +342,12 @@ pub struct RocSection {
     /// The pressure feedback's observer bandwidth [rad/s].
     #[serde(default = "default_pressure_observer")]
     pub pressure_observer_rad_s: f64,
+    /// The model-based state observer in place of the differentiator (beyond the paper).
+    #[serde(default)]
+    pub model_observer: bool,
+    /// The model-based observer's bandwidth [rad/s].
+    #[serde(default = "default_model_observer")]
+    pub model_observer_rad_s: f64,
     /// Differentiator.
     #[serde(default)]
     pub hod: HodSection,
@@ -358,6 +364,9 @@ fn default_k23() -> f64 {
 }
 fn default_pressure_observer() -> f64 {
     60.0
+}
+fn default_model_observer() -> f64 {
+    100.0
 }
 fn default_boundary() -> f64 {
     0.01
@@ -381,6 +390,8 @@ impl Default for RocSection {
             model_coulomb_load_n: 0.0,
             pressure_feedback: false,
             pressure_observer_rad_s: default_pressure_observer(),
+            model_observer: false,
+            model_observer_rad_s: default_model_observer(),
             hod: HodSection::default(),
             nnc: NncSection::default(),
         }

@@ -250,6 +250,7 @@ impl Scenario {
             sample_period_s: self.control_period_s,
             sync: self.sync,
             pressure_observer_rad_s: r.pressure_feedback.then_some(r.pressure_observer_rad_s),
+            model_observer_rad_s: r.model_observer.then_some(r.model_observer_rad_s),
         }
     }
 

@@ -338,6 +338,10 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
         r.pressure_observer_rad_s,
     )?;
     c.positive(
+        "controller.roc.model_observer_rad_s",
+        r.model_observer_rad_s,
+    )?;
+    c.positive(
         "controller.roc.robust_boundary_m_s2",
         r.robust_boundary_m_s2,
     )?;
