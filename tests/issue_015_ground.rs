@@ -306,3 +306,48 @@ fn a_bad_floor_profile_names_the_key_and_the_survey_line() {
     let e = try_floor("[roof]\nconvergence_mm_per_h = -1.0");
     assert!(e.contains("roof.convergence_mm_per_h"), "{e}");
 }
+
+/// The rams' port reliefs (`[ram_relief]`): with them on, the small face runs its cycle stable
+/// with every ram chamber at or above tank pressure and none above the relief's cracking
+/// pressure plus its band (the rod side is held at the cracking pressure, the cap side
+/// relieves along its characteristic); a cracking pressure at or below the supply is refused,
+/// naming the key.
+#[test]
+fn the_rams_port_reliefs_bound_their_chambers() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let relief = "[ram_relief]\nenabled = true\npressure_pa = 38e6\nband_pa = 2e6";
+    let cfg = face_on(dir.path(), relief, 0.5);
+    assert!(matches!(cfg.ram_limits, ChamberLimits::Physical { .. }));
+    let p_r = cfg.rams.plant.return_pressure_pa;
+    let p_s = cfg.rams.plant.supply_pressure_pa;
+    let mut sim = FaceSim::new(cfg).expect("face");
+    let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
+    while !sim.finished() && sim.time_s() < 120.0 {
+        sim.step();
+        for i in 0..sim.cfg.supports {
+            let p = sim.ram_pressures(i);
+            lowest = lowest.min(p.cap_pa.min(p.rod_pa));
+            highest = highest.max(p.cap_pa.max(p.rod_pa));
+        }
+    }
+    let m = sim.metrics();
+    assert!(m.stable, "{:?}", m.events);
+    assert_eq!(m.cycles[0].pulls.len(), 4);
+    assert!(lowest >= p_r, "a ram chamber at {lowest} Pa");
+    assert!(highest <= 40e6, "a ram chamber at {highest} Pa");
+    assert!(highest > 0.5 * p_s, "the rams never loaded: {highest} Pa");
+
+    let text = std::fs::read_to_string(asset("tests/fixtures/face-small.toml"))
+        .expect("face-small.toml")
+        .replace(
+            "[floor]",
+            "[ram_relief]\nenabled = true\npressure_pa = 30e6\n\n[floor]",
+        );
+    let path = dir.path().join("low.toml");
+    std::fs::write(&path, text).expect("write face");
+    let e = FaceScenario::load(&path).expect_err("accepted").to_string();
+    assert!(
+        e.contains("low.toml") && e.contains("ram_relief.pressure_pa"),
+        "{e}"
+    );
+}

@@ -39,6 +39,8 @@ pub(super) struct FaceFile {
     #[serde(default)]
     pub(super) ram: PlantSection,
     #[serde(default)]
+    pub(super) ram_relief: RamReliefSection,
+    #[serde(default)]
     pub(super) sensor: SensorSection,
     pub(super) controller: ControllerSection,
     #[serde(default)]
@@ -312,6 +314,30 @@ impl Default for LegsSection {
             yield_pressure_pa: default_yield_pressure(),
             yield_rated_flow_m3_s: default_yield_flow(),
             yield_band_pa: default_yield_band(),
+        }
+    }
+}
+
+/// `[ram_relief]`: the rams' port relief valves (see [`super::RamRelief`]); off, the rams'
+/// chambers stay clamped to [P_r, P_s].
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RamReliefSection {
+    pub(super) enabled: bool,
+    pub(super) pressure_pa: f64,
+    pub(super) rated_flow_m3_s: f64,
+    pub(super) band_pa: f64,
+}
+
+/// The defaults of every `[ram_relief]` key: a ZY3200-class circuit's port reliefs crack at
+/// about 1.2× the 31.5 MPa supply.
+impl Default for RamReliefSection {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            pressure_pa: 38e6,
+            rated_flow_m3_s: 2e-4,
+            band_pa: 2e6,
         }
     }
 }

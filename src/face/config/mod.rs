@@ -229,6 +229,9 @@ pub struct FaceScenario {
     /// The rams: plant, sensor, controller and timing, as a standalone scenario with one
     /// cylinder per support (its reference is unused: the sequence makes the references).
     pub rams: Scenario,
+    /// How the rams' chambers are bounded (`[ram_relief]`): clamped to [P_r, P_s] unless
+    /// their port reliefs are on.
+    pub ram_limits: ChamberLimits,
     /// The file.
     pub source: PathBuf,
 }

@@ -13,6 +13,7 @@ const MM_PER_H: f64 = 1e-3 / 3600.0;
 const MAX_CONVERGENCE_MM_PER_H: f64 = 36_000.0;
 use super::file::{
     AdvanceSection, AlignmentSection, DisturbanceSection, FaceFile, FloorSection, LegsSection,
+    RamReliefSection,
 };
 use super::{
     leg_params, AdvanceConfig, AlignmentConfig, FaceScenario, FrictionDistribution, LegConfig,
@@ -21,7 +22,7 @@ use super::{
     MIN_PHYSICS_DT_S,
 };
 use crate::face::world::{PAN_YAW_LIMIT_RAD, PITCH_M};
-use crate::hydraulics::YieldValve;
+use crate::hydraulics::{ChamberLimits, YieldValve};
 use crate::scenario::file::{ReferenceSection, ScenarioFile};
 use crate::scenario::{
     name_or_stem, parse_toml, plant_params, Checker, Scenario, ScenarioError, MAX_DURATION_S,
@@ -59,6 +60,7 @@ impl FaceScenario {
         let floor_profile = floor_profile(&c, &raw, path)?;
         let advance = advance(&c, &raw.advance, raw.supports, raw.alignment.enabled)?;
         let rams = rams(&c, &raw, &timing, &advance)?;
+        let ram_limits = ram_limits(&c, &raw.ram_relief, rams.plant.supply_pressure_pa)?;
         let disturbance = disturbance(&c, &raw.disturbance)?;
         let alignment = alignment(&c, &raw.alignment)?;
         Ok(Self {
@@ -111,6 +113,7 @@ impl FaceScenario {
             advance,
             disturbance,
             alignment,
+            ram_limits,
             rams,
             source: path.to_path_buf(),
         })
@@ -323,6 +326,32 @@ fn legs(c: &Checker<'_>, l: &LegsSection) -> Result<LegConfig, ScenarioError> {
                 20e6,
             )?,
         },
+    })
+}
+
+/// `[ram_relief]`: how the rams' chambers are bounded. Off, the clamp to [P_r, P_s]; on,
+/// the physics of [`ChamberLimits::Physical`] with a relief on each port: the cap side's along
+/// its flow–pressure characteristic (cracking at `pressure_pa`, `rated_flow_m3_s` at
+/// `band_pa` above it), the rod side's held at the cracking pressure. The cracking pressure
+/// must lie above the supply `supply_pa`: below it the relief would open on the pump's own
+/// pressure.
+fn ram_limits(
+    c: &Checker<'_>,
+    r: &RamReliefSection,
+    supply_pa: f64,
+) -> Result<ChamberLimits, ScenarioError> {
+    if !r.enabled {
+        return Ok(ChamberLimits::Clamped);
+    }
+    let cracking_pa = c.within("ram_relief.pressure_pa", r.pressure_pa, supply_pa, 100e6)?;
+    let gradient = c.within("ram_relief.rated_flow_m3_s", r.rated_flow_m3_s, 1e-6, 0.1)?
+        / c.within("ram_relief.band_pa", r.band_pa, 1e4, 20e6)?;
+    Ok(ChamberLimits::Physical {
+        yield_valve: Some(YieldValve {
+            cracking_pa,
+            flow_gradient_m3_s_pa: gradient,
+        }),
+        rod_relief_pa: Some(cracking_pa),
     })
 }
 

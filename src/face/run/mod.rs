@@ -30,7 +30,7 @@ use super::statics::GRAVITY_M_S2;
 use super::world::{build, FaceWorld, PITCH_M};
 use crate::backend::Readings;
 use crate::control::{ControlGroup, Controller};
-use crate::hydraulics::{ChamberLimits, CylinderForceElement};
+use crate::hydraulics::CylinderForceElement;
 use crate::reference::ReferenceSample;
 use crate::sim::noise::PositionSensor;
 use crate::twin::TwinError;
@@ -65,12 +65,6 @@ enum RamDriver {
         lowered: bool,
     },
 }
-
-/// How the rams' chambers are bounded: still within [P_r, P_s]. Without that clamp a push's rod
-/// side reached 44 MPa (the chain drags the pan ahead of its ram) and the uniform face's aligned
-/// support line ended 1.08 mm off straight instead of 0.11 mm; the rams' port relief valves
-/// that would bound them are not modelled yet.
-const RAM_LIMITS: ChamberLimits = ChamberLimits::Clamped;
 
 /// The running face.
 pub struct FaceSim {
@@ -182,7 +176,7 @@ impl FaceSim {
             })
             .collect();
         let rams = (0..n)
-            .map(|_| CylinderForceElement::new(cfg.rams.plant, 0.0).with_limits(RAM_LIMITS))
+            .map(|_| CylinderForceElement::new(cfg.rams.plant, 0.0).with_limits(cfg.ram_limits))
             .collect();
         let controllers = cfg.rams.build_controllers();
         let sensors = (0..n)
