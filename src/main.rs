@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use cli::{
     BenchFaceArgs, BenchWhat, Cli, Command, RigArgs, RigEmulatorArgs, RunArgs, SnapshotArgs,
-    StudyReportArgs, StudyWhat, ViewArgs,
+    StudyReportArgs, StudySubmitArgs, StudyWhat, ViewArgs,
 };
 use facetwin::app::{self, rig, view::Viewer};
 use facetwin::recording_log::LogTarget;
@@ -390,7 +390,109 @@ fn study(what: StudyWhat) -> Result<()> {
             println!("wrote {} ({n} cases)", csv.display());
         }
         StudyWhat::Report(args) => study_report(&args)?,
+        StudyWhat::Submit(args) => study_submit(args)?,
+        StudyWhat::Status { db_dir } => study_status(&db_dir)?,
     }
+    Ok(())
+}
+
+/// `facetwin study submit`: the job ids printed (with `--dry-run`, the batch scripts).
+fn study_submit(args: StudySubmitArgs) -> Result<()> {
+    let opts = app::study::SubmitOptions {
+        shards: args.shards,
+        jobs: args.jobs,
+        partition: args.partition,
+        time: args.time,
+        sbatch_args: args.sbatch_args,
+        dry_run: args.dry_run,
+        resume: args.resume,
+    };
+    let s = app::study::submit(&args.study, &args.db_dir, &opts)?;
+    let tasks = |t: &[u64]| t.iter().map(u64::to_string).collect::<Vec<_>>().join(" ");
+    if s.already_merged {
+        println!(
+            "study {}: {} holds every case already; nothing to submit",
+            s.study.name,
+            facetwin::study::shards::merged_db(&args.db_dir).display()
+        );
+        return Ok(());
+    }
+    if args.dry_run {
+        if let Some(script) = &s.array_script {
+            println!(
+                "# --- array: shards {} of {} ---",
+                tasks(&s.tasks),
+                s.shards
+            );
+            print!("{script}");
+        }
+        println!("# --- merge ---");
+        print!("{}", s.merge_script);
+        if !s.cancelled.is_empty() {
+            println!(
+                "# --- would cancel merge job(s) {} ---",
+                s.cancelled.join(" ")
+            );
+        }
+        return Ok(());
+    }
+    println!("study {}: {} shards", s.study.name, s.shards);
+    if !s.cancelled.is_empty() {
+        println!("cancelled merge job {}", s.cancelled.join(" "));
+    }
+    if let Some(id) = &s.array_job {
+        println!("array job {id}: shards {}", tasks(&s.tasks));
+    }
+    if !s.still_queued.is_empty() {
+        println!("still queued: {}", s.still_queued.join(" "));
+    }
+    if let Some(id) = &s.merge_job {
+        println!("merge job {id}");
+    }
+    println!(
+        "watch it with: facetwin study status --db-dir {}",
+        args.db_dir.display()
+    );
+    Ok(())
+}
+
+/// `facetwin study status`: one line per shard database and one for the merged one.
+fn study_status(db_dir: &std::path::Path) -> Result<()> {
+    let p = app::study::status(db_dir)?;
+    println!(
+        "study {} (fingerprint {}): {} cases in {} shards",
+        p.study,
+        p.study_hash,
+        p.total_cases,
+        p.shards.len()
+    );
+    println!(
+        "{:<10} {:>8} {:>8} {:>8}  database",
+        "shard", "done", "failed", "left"
+    );
+    for (shard, d) in &p.shards {
+        println!(
+            "{:<10} {:>8} {:>8} {:>8}  {}{}",
+            format!("{}/{}", shard.index, shard.count),
+            d.done(),
+            d.failed(),
+            d.left(),
+            d.db.display(),
+            if d.exists { "" } else { " (not started)" }
+        );
+    }
+    let (done, failed, left) = p.shard_totals();
+    println!("{:<10} {done:>8} {failed:>8} {left:>8}", "shards");
+    let m = &p.merged;
+    println!(
+        "{:<10} {:>8} {:>8} {:>8}  {}{}",
+        "merged",
+        m.done(),
+        m.failed(),
+        m.left(),
+        m.db.display(),
+        if m.exists { "" } else { " (not merged yet)" }
+    );
     Ok(())
 }
 

@@ -12,8 +12,8 @@ use facetwin::study::Shard;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use values::{
-    parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s,
-    parse_shard, parse_size, parse_supports, parse_time_s,
+    parse_cpus, parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s,
+    parse_shard, parse_shards, parse_size, parse_supports, parse_time_s,
 };
 
 #[derive(Parser)]
@@ -291,6 +291,47 @@ pub(crate) enum StudyWhat {
     },
     /// Write report.md, report.html and plots (PNG and SVG).
     Report(StudyReportArgs),
+    /// Submit the study to Slurm: one array task per shard, each into its own database in
+    /// --db-dir, and a job that merges them once every task has succeeded.
+    Submit(StudySubmitArgs),
+    /// Cases done, failed and left in each shard database of --db-dir, and in the merged one.
+    Status {
+        /// The folder of the shard databases (`study submit --db-dir`).
+        #[arg(long)]
+        db_dir: PathBuf,
+    },
+}
+
+#[derive(Args)]
+pub(crate) struct StudySubmitArgs {
+    /// Study file (TOML), e.g. assets/studies/pi-vs-roc.toml.
+    pub(crate) study: PathBuf,
+    /// Folder of the shard databases, the merged one, the batch scripts and the job logs, on a
+    /// file system every node sees (created if missing).
+    #[arg(long)]
+    pub(crate) db_dir: PathBuf,
+    /// Shards N: the array's tasks (default 1; with --resume, the first submission's).
+    #[arg(long, value_name = "N", value_parser = parse_shards)]
+    pub(crate) shards: Option<u64>,
+    /// Worker threads of each shard, and the CPUs its task asks for (--cpus-per-task).
+    #[arg(long, default_value_t = 1, value_parser = parse_cpus)]
+    pub(crate) jobs: usize,
+    /// Slurm partition of the array and the merge (default: the cluster's default).
+    #[arg(long)]
+    pub(crate) partition: Option<String>,
+    /// Time limit of each task and of the merge, as Slurm takes it (e.g. 02:00:00, 1-12:00).
+    #[arg(long)]
+    pub(crate) time: Option<String>,
+    /// A further sbatch option for both scripts (repeat it), e.g. --sbatch-arg=--account=geo.
+    #[arg(long = "sbatch-arg", value_name = "OPTION", allow_hyphen_values = true)]
+    pub(crate) sbatch_args: Vec<String>,
+    /// Print the batch scripts instead of submitting them.
+    #[arg(long)]
+    pub(crate) dry_run: bool,
+    /// Resubmit the shards that are neither finished nor queued, with a new merge job, and
+    /// cancel the merge jobs of earlier submissions.
+    #[arg(long)]
+    pub(crate) resume: bool,
 }
 
 #[derive(Args)]

@@ -12,6 +12,8 @@ const MAX_IMAGE_SIDE_PX: u32 = 8192;
 const MAX_MSAA_SAMPLES: u32 = 16;
 /// Most worker threads of `study run --jobs`.
 const MAX_JOBS: usize = 1024;
+/// Most shards of `study submit --shards`: Slurm's default MaxArraySize (1001) less one.
+const MAX_SHARDS: usize = 1000;
 /// Most frames `bench render` times.
 const MAX_FRAMES: usize = 100_000;
 /// Largest emulated sensor noise amplitude [m] (the shipped sensors are ±50 µm).
@@ -88,6 +90,16 @@ pub(crate) fn parse_supports(s: &str) -> Result<usize, String> {
 /// Worker threads: 0 (every core) to [`MAX_JOBS`].
 pub(crate) fn parse_jobs(s: &str) -> Result<usize, String> {
     count_in(s, 0, MAX_JOBS)
+}
+
+/// CPUs of a Slurm task: 1 to [`MAX_JOBS`].
+pub(crate) fn parse_cpus(s: &str) -> Result<usize, String> {
+    count_in(s, 1, MAX_JOBS)
+}
+
+/// Shards of a submitted study: 1 to [`MAX_SHARDS`].
+pub(crate) fn parse_shards(s: &str) -> Result<u64, String> {
+    count_in(s, 1, MAX_SHARDS).map(|n| n as u64)
 }
 
 /// Frames to time: 1 to [`MAX_FRAMES`].

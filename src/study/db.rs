@@ -380,6 +380,33 @@ impl ResultsDb {
         }
     }
 
+    /// How many cases the study has (`meta.total_cases`).
+    pub fn total_cases(&self) -> Result<u64, StudyError> {
+        let text = self
+            .meta("total_cases")?
+            .ok_or_else(|| self.err("meta.total_cases is missing"))?;
+        text.parse()
+            .map_err(|_| self.err(format!("meta.total_cases is not a count ({text:?})")))
+    }
+
+    /// The stored cases of `shard`: how many, and how many of them failed (diverged or did not
+    /// finish their cycles; `stable = 0`).
+    pub fn counts(&self, shard: super::Shard) -> Result<StoredCounts, StudyError> {
+        let count = i64::try_from(shard.count).map_err(|e| self.err(e))?;
+        self.conn
+            .query_row(
+                "SELECT COUNT(*), COALESCE(SUM(stable = 0), 0) FROM cases WHERE id % ?1 = ?2",
+                params![count, shard.index as i64 - 1],
+                |r| {
+                    Ok(StoredCounts {
+                        stored: r.get::<_, i64>(0)? as u64,
+                        failed: r.get::<_, i64>(1)? as u64,
+                    })
+                },
+            )
+            .map_err(|e| self.err(e))
+    }
+
     /// Ids of the cases stored. A stored case whose id, design point, replicate or seed
     /// cannot be read is an error naming it (not a case to run again).
     pub fn finished_ids(&self) -> Result<HashSet<u64>, StudyError> {
@@ -674,6 +701,15 @@ fn insert_measurements(
         }
     }
     Ok(())
+}
+
+/// The cases a database holds (of one shard or all).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StoredCounts {
+    /// Cases stored (finished, whether they failed or not).
+    pub stored: u64,
+    /// Of those, the failed ones (`stable = 0`).
+    pub failed: u64,
 }
 
 /// A parameter of a stored case.

@@ -8,6 +8,8 @@
 //! - [`case`]: one case through the face twin;
 //! - [`case_metrics`]: the figures of a case, one database column each;
 //! - [`db`]: the results database (schema in `docs/studies.md`);
+//! - [`shards`]: a folder of shard databases, their names and how far each has got;
+//! - [`slurm`]: the shards as a Slurm job array and the job that merges them;
 //! - [`report`]: Markdown / HTML report with plots.
 
 pub mod case;
@@ -16,6 +18,8 @@ pub mod db;
 pub mod design;
 pub mod file;
 pub mod report;
+pub mod shards;
+pub mod slurm;
 
 pub use case::{run_case, CaseResult};
 pub use file::{Axis, AxisRange, Method, Study};
@@ -131,6 +135,9 @@ pub enum StudyError {
     /// A report or export file could not be written.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
+    /// Submitting to Slurm, or the folder of a submitted study.
+    #[error(transparent)]
+    Slurm(#[from] slurm::SlurmError),
 }
 
 /// One case: a design point with one replicate seed.
@@ -189,6 +196,15 @@ impl Shard {
     /// Whether case `id` is in this shard.
     pub fn contains(&self, id: u64) -> bool {
         id % self.count == self.index - 1
+    }
+
+    /// How many of the ids 0 … `total` − 1 of a study of `total` cases are in this shard.
+    pub fn size(&self, total: u64) -> u64 {
+        if total < self.index {
+            0
+        } else {
+            (total - self.index) / self.count + 1
+        }
     }
 }
 
