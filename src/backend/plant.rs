@@ -39,7 +39,10 @@ impl PlantBackend {
         let delay = scenario.computation_delay_samples;
         Self {
             plants: (0..n)
-                .map(|_| CylinderPlant::at_rest(scenario.plant, y0, 0.0))
+                .map(|_| {
+                    CylinderPlant::at_rest(scenario.plant, y0, 0.0)
+                        .with_imperfections(scenario.imperfections)
+                })
                 .collect(),
             sensors: (0..n)
                 .map(|i| PositionSensor::new(scenario.sensor, scenario.seed, i))

@@ -12,6 +12,7 @@
 use super::chambers::{
     pressure_rates_pa_s, substep_valve_and_chambers, ChamberPressures, ChamberStep, Valve,
 };
+use super::imperfections::{self, RealStep, RigImperfections};
 use super::orifice::LaminarRegion;
 use super::params::CylinderParams;
 use crate::load::{DisturbanceSampler, FrictionLoad};
@@ -85,6 +86,11 @@ pub struct CylinderPlant {
     /// The disturbance phasor's rotation per sub-step, kept across intervals: (ω·h, sin ω·h,
     /// cos ω·h) of the last interval.
     disturbance_rotation: (f64, f64, f64),
+    /// The realistic rig's imperfections, where any is on (`None`: the paper's plant and its
+    /// sub-step, unchanged).
+    imperfections: Option<RigImperfections>,
+    /// The valve's hysteresis (play) output [V] (0 without imperfections).
+    hysteresis_v: f64,
 }
 
 impl CylinderPlant {
@@ -101,7 +107,44 @@ impl CylinderPlant {
                 valve_opening_v: 0.0,
             },
             disturbance_rotation: (f64::NAN, 0.0, 1.0),
+            imperfections: None,
+            hysteresis_v: 0.0,
         }
+    }
+
+    /// The same plant with the realistic rig's imperfections `imp` (none turned on: the
+    /// paper's plant, bit for bit).
+    pub fn with_imperfections(mut self, imp: RigImperfections) -> Self {
+        self.imperfections = (!imp.is_none()).then_some(imp);
+        self
+    }
+
+    /// Set the valve's hysteresis (play) output [V], for a plant started mid-run (no effect
+    /// without imperfections).
+    pub fn set_hysteresis_output_v(&mut self, w_v: f64) {
+        self.hysteresis_v = w_v;
+    }
+
+    /// The imperfections in effect, if any.
+    pub fn imperfections(&self) -> Option<&RigImperfections> {
+        self.imperfections.as_ref()
+    }
+
+    /// The opening the metering edges see [V]: the lagged opening after any dead band (the
+    /// lagged opening itself without imperfections).
+    pub fn effective_opening_v(&self) -> f64 {
+        match &self.imperfections {
+            Some(imp) => imp.valve.effective_opening_v(self.state.valve_opening_v),
+            None => self.state.valve_opening_v,
+        }
+    }
+
+    /// The supply pressure the valve sees at `t_s`, with any ripple [Pa].
+    pub fn supply_pressure_pa(&self, t_s: f64) -> f64 {
+        self.params.supply_pressure_pa
+            + self
+                .imperfections
+                .map_or(0.0, |i| i.supply_ripple.offset_pa(t_s))
     }
 
     /// The plant's physical parameters.
@@ -172,6 +215,22 @@ impl CylinderPlant {
     /// One sub-step of `dt_s` from time `t_s` with the command `command_v` held.
     pub fn step(&mut self, t_s: f64, dt_s: f64, command_v: f64, load: &FrictionLoad) {
         let u = Valve::saturate(&self.params, command_v);
+        if let Some(imp) = self.imperfections {
+            let step = RealStep::new(&self.params, dt_s);
+            let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
+            imperfections::substep(
+                &self.params,
+                &imp,
+                &step,
+                &mut self.state,
+                &mut self.hysteresis_v,
+                t_s,
+                u,
+                load,
+                d,
+            );
+            return;
+        }
         let rod = RodConstants::new(&self.params, &self.fixed, load, dt_s);
         let d = load.disturbance_force_n(t_s + 0.5 * dt_s);
         self.substep(&rod, u, d);
@@ -212,6 +271,23 @@ impl CylinderPlant {
     ) {
         // plants per lockstep group: enough independent chains to fill the out-of-order window
         const GROUP: usize = 4;
+        if plants.iter().any(|p| p.imperfections.is_some()) {
+            for ((plant, load), &u) in plants.iter_mut().zip(loads).zip(commands_v) {
+                if plant.imperfections.is_some() {
+                    plant.advance_real(t_s, duration_s, substep_s, u, load);
+                } else {
+                    Self::advance_together(
+                        std::slice::from_mut(plant),
+                        std::slice::from_ref(load),
+                        &[u],
+                        t_s,
+                        duration_s,
+                        substep_s,
+                    );
+                }
+            }
+            return;
+        }
         let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = duration_s / n as f64;
         for ((group, loads), commands_v) in plants
@@ -238,6 +314,40 @@ impl CylinderPlant {
         }
     }
 
+    /// [`Self::advance_by`] for a plant with imperfections: the realistic sub-step of
+    /// [`imperfections`], the same sub-step count and disturbance samples as the paper's.
+    fn advance_real(
+        &mut self,
+        t_s: f64,
+        duration_s: f64,
+        substep_s: f64,
+        command_v: f64,
+        load: &FrictionLoad,
+    ) {
+        let Some(imp) = self.imperfections else {
+            return;
+        };
+        let n = (duration_s / substep_s * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+        let h = duration_s / n as f64;
+        let u = Valve::saturate(&self.params, command_v);
+        let step = RealStep::new(&self.params, h);
+        let mut disturbance = load.disturbance_sampler(t_s, h);
+        for i in 0..n {
+            let d = disturbance.next_n();
+            imperfections::substep(
+                &self.params,
+                &imp,
+                &step,
+                &mut self.state,
+                &mut self.hysteresis_v,
+                t_s + i as f64 * h,
+                u,
+                load,
+                d,
+            );
+        }
+    }
+
     /// What the sub-steps of `h_s` from `t_s` under `command_v` share: the rod constants, the
     /// saturated command and the disturbance sampler.
     fn interval(
@@ -260,6 +370,11 @@ impl CylinderPlant {
 
     /// Current acceleration ÿ [m/s²].
     pub fn acceleration_m_s2(&self, t_s: f64, load: &FrictionLoad) -> f64 {
+        if let Some(imp) = &self.imperfections {
+            let d = load.disturbance_force_n(t_s);
+            return imperfections::rod_force_n(&self.params, imp, &self.state, load, d)
+                / self.params.mass_kg;
+        }
         self.net_force_n(load, load.disturbance_force_n(t_s)) / self.params.mass_kg
     }
 
@@ -280,6 +395,9 @@ impl CylinderPlant {
     ) -> (f64, f64) {
         let p = &self.params;
         let s = &self.state;
+        if let Some(imp) = &self.imperfections {
+            return imperfections::acceleration_and_jerk(p, imp, s, t_s, load);
+        }
         let l = load.sample(t_s, s.velocity_m_s);
         let force_n = s.pressures.force_n(p) - p.viscous_damping_n_s_per_m * s.velocity_m_s
             + l.friction_n

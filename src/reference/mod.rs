@@ -1,6 +1,9 @@
 //! Desired trajectories y_d(t) for a cylinder: point-to-point profiles with analytic
 //! derivatives up to third order (the backstepping law, eqs 18–26, needs ẏ_d, ÿ_d and y⃛_d).
 
+pub mod excitation;
+
+pub use excitation::Excitation;
 use serde::Serialize;
 
 /// The desired position and its first three derivatives at one instant.
@@ -48,6 +51,10 @@ pub struct PointToPoint {
     /// Seven constant-jerk segments (duration [s], jerk [m/s³]) for the S-curve.
     #[serde(skip)]
     segments: Vec<(f64, f64)>,
+    /// An identification run's excitation in place of the move, where set
+    /// ([`PointToPoint::excitation`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    excitation: Option<Box<Excitation>>,
 }
 
 impl PointToPoint {
@@ -89,11 +96,34 @@ impl PointToPoint {
             duration_s,
             shape,
             segments,
+            excitation: None,
         }
+    }
+
+    /// The excitation `e` as the reference: the rod starts and ends at its centre plus its
+    /// staircase's last level (`initial_m`, `stroke_m`), and [`Self::sample`] is `e`'s.
+    pub fn excitation(e: Excitation) -> Self {
+        let mut r = Self::new(
+            e.centre_m,
+            e.final_offset_m(),
+            e.start_s,
+            e.duration_s,
+            ProfileShape::Quintic,
+        );
+        r.excitation = Some(Box::new(e));
+        r
+    }
+
+    /// The excitation in place of the move, if any.
+    pub fn excitation_signal(&self) -> Option<&Excitation> {
+        self.excitation.as_deref()
     }
 
     /// Peak velocity of the move [m/s].
     pub fn peak_velocity_m_s(&self) -> f64 {
+        if let Some(e) = &self.excitation {
+            return e.peak_velocity_m_s();
+        }
         match self.shape {
             ProfileShape::Quintic => 1.875 * self.stroke_m.abs() / self.duration_s,
             ProfileShape::SCurve { accel_fraction, .. } => {
@@ -104,6 +134,9 @@ impl PointToPoint {
 
     /// y_d and its derivatives at time `t_s`.
     pub fn sample(&self, t_s: f64) -> ReferenceSample {
+        if let Some(e) = &self.excitation {
+            return e.sample(t_s);
+        }
         let tau_s = t_s - self.start_s;
         if tau_s <= 0.0 {
             return ReferenceSample {

@@ -45,6 +45,74 @@ pub struct ScenarioFile {
     pub load: Vec<LoadSection>,
     /// Controller.
     pub controller: ControllerSection,
+    /// The realistic rig's imperfections (all off when omitted).
+    #[serde(default)]
+    pub imperfections: ImperfectionsSection,
+}
+
+/// `[imperfections]`: the realistic rig's valve, seal friction and supply (see
+/// [`crate::hydraulics::imperfections`]); every key off by default.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImperfectionsSection {
+    /// Valve dead band half-width d [V].
+    #[serde(default)]
+    pub dead_band_v: f64,
+    /// Valve hysteresis width H [V].
+    #[serde(default)]
+    pub hysteresis_v: f64,
+    /// Retraction over extension flow gain r [-].
+    #[serde(default = "one")]
+    pub retraction_gain_ratio: f64,
+    /// "tanh" (the loads' friction only) or "stribeck" (plus the seals' Stribeck friction).
+    #[serde(default = "default_friction_model")]
+    pub friction: String,
+    /// Stribeck: preload Coulomb friction F_0 [N].
+    #[serde(default)]
+    pub seal_preload_n: f64,
+    /// Stribeck: Coulomb friction per pressure f [N/Pa], F_C = F_0 + f·(P1 + P2).
+    #[serde(default)]
+    pub seal_pressure_coefficient_n_per_pa: f64,
+    /// Stribeck: breakaway over Coulomb friction [-].
+    #[serde(default = "one")]
+    pub breakaway_ratio: f64,
+    /// Stribeck: breakaway velocity v_brk [m/s].
+    #[serde(default = "default_breakaway_velocity")]
+    pub breakaway_velocity_m_s: f64,
+    /// Supply ripple amplitude A [Pa].
+    #[serde(default)]
+    pub supply_ripple_amplitude_pa: f64,
+    /// Supply ripple frequency f [Hz].
+    #[serde(default)]
+    pub supply_ripple_frequency_hz: f64,
+    /// Supply ripple phase φ [rad].
+    #[serde(default)]
+    pub supply_ripple_phase_rad: f64,
+}
+
+fn default_friction_model() -> String {
+    "tanh".into()
+}
+fn default_breakaway_velocity() -> f64 {
+    0.01
+}
+
+impl Default for ImperfectionsSection {
+    fn default() -> Self {
+        Self {
+            dead_band_v: 0.0,
+            hysteresis_v: 0.0,
+            retraction_gain_ratio: 1.0,
+            friction: default_friction_model(),
+            seal_preload_n: 0.0,
+            seal_pressure_coefficient_n_per_pa: 0.0,
+            breakaway_ratio: 1.0,
+            breakaway_velocity_m_s: default_breakaway_velocity(),
+            supply_ripple_amplitude_pa: 0.0,
+            supply_ripple_frequency_hz: 0.0,
+            supply_ripple_phase_rad: 0.0,
+        }
+    }
 }
 
 fn default_seed() -> u64 {
@@ -156,6 +224,55 @@ pub struct ReferenceSection {
     /// S-curve: fraction of each acceleration phase with non-zero jerk.
     #[serde(default = "default_jerk_fraction")]
     pub jerk_fraction: f64,
+    /// Excitation: the staircase's levels as fractions of `stroke_m` about `initial_m`.
+    #[serde(default)]
+    pub step_levels: Vec<f64>,
+    /// Excitation: time from one step to the next [s].
+    #[serde(default = "default_step_period")]
+    pub step_period_s: f64,
+    /// Excitation: duration of each step's move [s].
+    #[serde(default = "default_step_move")]
+    pub step_move_s: f64,
+    /// Excitation: amplitude of each multisine tone [m].
+    #[serde(default)]
+    pub tone_amplitude_m: f64,
+    /// Excitation: the multisine's frequencies [Hz].
+    #[serde(default)]
+    pub tone_frequencies_hz: Vec<f64>,
+    /// Excitation: the multisine envelope's ramp [s].
+    #[serde(default = "default_ramp")]
+    pub ramp_s: f64,
+}
+
+impl Default for ReferenceSection {
+    /// A quintic move of 0 m over 1 s, the excitation keys at their defaults.
+    fn default() -> Self {
+        Self {
+            profile: default_profile(),
+            initial_m: 0.0,
+            stroke_m: 0.0,
+            start_s: 0.0,
+            duration_s: 1.0,
+            accel_fraction: default_accel_fraction(),
+            jerk_fraction: default_jerk_fraction(),
+            step_levels: Vec::new(),
+            step_period_s: default_step_period(),
+            step_move_s: default_step_move(),
+            tone_amplitude_m: 0.0,
+            tone_frequencies_hz: Vec::new(),
+            ramp_s: default_ramp(),
+        }
+    }
+}
+
+fn default_step_period() -> f64 {
+    2.0
+}
+fn default_step_move() -> f64 {
+    0.8
+}
+fn default_ramp() -> f64 {
+    0.5
 }
 
 fn default_profile() -> String {

@@ -155,6 +155,9 @@ pub struct Scenario {
     pub cylinders: usize,
     /// Plant parameters (shared by all cylinders, Assumption 1).
     pub plant: CylinderParams,
+    /// The realistic rig's imperfections (shared by all cylinders; all off in the paper's
+    /// cases).
+    pub imperfections: crate::hydraulics::RigImperfections,
     /// Sensor.
     pub sensor: SensorConfig,
     /// Reference.

@@ -4,7 +4,8 @@
 
 use super::check::{name_or_stem, Checker};
 use super::file::{
-    HodSection, NncSection, PlantSection, ReferenceSection, RocSection, ScenarioFile, SensorSection,
+    HodSection, ImperfectionsSection, NncSection, PlantSection, ReferenceSection, RocSection,
+    ScenarioFile, SensorSection,
 };
 use super::{
     ControllerKind, NoiseKind, Scenario, ScenarioError, SensorConfig, MAX_CONTROL_PERIOD_S,
@@ -44,6 +45,7 @@ impl Scenario {
         )?;
         c.count("cylinders", raw.cylinders, 1, MAX_CYLINDERS)?;
         let plant = plant_params(&c, &raw.plant, "plant")?;
+        let imperfections = imperfections(&c, &raw.imperfections, &plant, plant_substep_s)?;
         let sensor = sensor(&c, &raw.sensor)?;
         let reference = reference(&c, &raw.reference, &plant)?;
         let loads = loads(&c, &raw)?;
@@ -76,6 +78,7 @@ impl Scenario {
             computation_delay_samples: raw.computation_delay_samples,
             cylinders: raw.cylinders,
             plant,
+            imperfections,
             sensor,
             reference,
             loads,
@@ -117,6 +120,7 @@ fn reference(
 ) -> Result<PointToPoint, ScenarioError> {
     let shape = match r.profile.as_str() {
         "quintic" => ProfileShape::Quintic,
+        "excitation" => return excitation(c, r, plant),
         "s-curve" => ProfileShape::SCurve {
             accel_fraction: c.within("reference.accel_fraction", r.accel_fraction, 0.0, 0.5)?,
             jerk_fraction: c.within("reference.jerk_fraction", r.jerk_fraction, 0.0, 0.5)?,
@@ -124,7 +128,7 @@ fn reference(
         other => {
             return Err(c.fail(
                 "reference.profile",
-                format!("must be \"quintic\" or \"s-curve\" (got \"{other}\")"),
+                format!("must be \"quintic\", \"s-curve\" or \"excitation\" (got \"{other}\")"),
             ))
         }
     };
@@ -156,6 +160,76 @@ fn reference(
         )?,
         shape,
     ))
+}
+
+/// `profile = "excitation"`: the staircase and multisine of [`crate::reference::excitation`],
+/// whole inside the cylinder's stroke.
+fn excitation(
+    c: &Checker,
+    r: &ReferenceSection,
+    plant: &CylinderParams,
+) -> Result<PointToPoint, ScenarioError> {
+    let centre = c.finite("reference.initial_m", r.initial_m)?;
+    let stroke = c.finite("reference.stroke_m", r.stroke_m)?;
+    let duration = c.range(
+        "reference.duration_s",
+        r.duration_s,
+        MIN_CONTROL_PERIOD_S,
+        MAX_DURATION_S,
+    )?;
+    let ramp = c.within("reference.ramp_s", r.ramp_s, 0.0, 0.5 * duration)?;
+    let step_move = c.within("reference.step_move_s", r.step_move_s, 0.0, MAX_DURATION_S)?;
+    let step_period = c.range(
+        "reference.step_period_s",
+        r.step_period_s,
+        step_move,
+        MAX_DURATION_S,
+    )?;
+    if r.step_levels.len() as f64 * step_period > duration + 1e-9 {
+        return Err(c.fail(
+            "reference.step_levels",
+            format!(
+                "{} steps of {step_period} s do not fit the {duration} s duration",
+                r.step_levels.len()
+            ),
+        ));
+    }
+    for &l in &r.step_levels {
+        c.range("reference.step_levels", l, -1.0, 1.0)?;
+    }
+    for &f in &r.tone_frequencies_hz {
+        c.within(
+            "reference.tone_frequencies_hz",
+            f,
+            0.0,
+            0.1 / MIN_CONTROL_PERIOD_S,
+        )?;
+    }
+    let e = crate::reference::Excitation {
+        start_s: c.range("reference.start_s", r.start_s, 0.0, MAX_DURATION_S)?,
+        duration_s: duration,
+        centre_m: centre,
+        step_levels_m: r.step_levels.iter().map(|l| l * stroke).collect(),
+        step_period_s: step_period,
+        step_move_s: step_move,
+        tone_amplitude_m: c.range("reference.tone_amplitude_m", r.tone_amplitude_m, 0.0, 1.0)?,
+        tone_frequencies_hz: r.tone_frequencies_hz.clone(),
+        ramp_s: ramp,
+    };
+    let (lo, hi) = e.excursion_m();
+    if centre + lo < plant.stroke_min_m || centre + hi > plant.stroke_max_m {
+        return Err(c.fail(
+            "reference.stroke_m",
+            format!(
+                "takes the excitation over [{}, {}] m, outside the cylinder stroke [{}, {}] m",
+                centre + lo,
+                centre + hi,
+                plant.stroke_min_m,
+                plant.stroke_max_m
+            ),
+        ));
+    }
+    Ok(PointToPoint::excitation(e))
 }
 
 /// The controller's kind.
@@ -457,4 +531,108 @@ fn validate_nnc(c: &Checker, n: &NncSection) -> Result<(), ScenarioError> {
     c.non_negative("controller.roc.nnc.leakage_per_s", n.leakage_per_s)?;
     c.positive("controller.roc.nnc.weight_limit", n.weight_limit)?;
     Ok(())
+}
+
+/// Most breakaway over Coulomb friction.
+const MAX_BREAKAWAY_RATIO: f64 = 10.0;
+/// Most retraction over extension valve gain (and least, its inverse).
+const MAX_GAIN_RATIO: f64 = 10.0;
+/// The explicit velocity update is stable for h·|dF/dv|/m < 2; the seal friction's steepest
+/// slope must stay below this, with a margin.
+const MAX_FRICTION_STEP_FACTOR: f64 = 1.0;
+
+/// `[imperfections]`: each value in its range, the ripple below the sub-step's Nyquist
+/// frequency and the seal friction's slope explicit-stable at the sub-step.
+fn imperfections(
+    c: &Checker,
+    s: &ImperfectionsSection,
+    plant: &CylinderParams,
+    substep_s: f64,
+) -> Result<crate::hydraulics::RigImperfections, ScenarioError> {
+    use crate::hydraulics::imperfections::{StribeckFriction, SupplyRipple, ValveImperfections};
+    let u_max = plant.command_limit_v;
+    let valve = ValveImperfections {
+        dead_band_v: c.range("imperfections.dead_band_v", s.dead_band_v, 0.0, 0.5 * u_max)?,
+        hysteresis_v: c.range(
+            "imperfections.hysteresis_v",
+            s.hysteresis_v,
+            0.0,
+            0.5 * u_max,
+        )?,
+        retraction_gain_ratio: c.range(
+            "imperfections.retraction_gain_ratio",
+            s.retraction_gain_ratio,
+            1.0 / MAX_GAIN_RATIO,
+            MAX_GAIN_RATIO,
+        )?,
+    };
+    let seal_friction = match s.friction.as_str() {
+        "tanh" => None,
+        "stribeck" => {
+            let f = StribeckFriction {
+                preload_n: c.range("imperfections.seal_preload_n", s.seal_preload_n, 0.0, 1e7)?,
+                pressure_coefficient_n_per_pa: c.range(
+                    "imperfections.seal_pressure_coefficient_n_per_pa",
+                    s.seal_pressure_coefficient_n_per_pa,
+                    0.0,
+                    1.0,
+                )?,
+                breakaway_ratio: c.range(
+                    "imperfections.breakaway_ratio",
+                    s.breakaway_ratio,
+                    1.0,
+                    MAX_BREAKAWAY_RATIO,
+                )?,
+                breakaway_velocity_m_s: c.within(
+                    "imperfections.breakaway_velocity_m_s",
+                    s.breakaway_velocity_m_s,
+                    0.0,
+                    10.0,
+                )?,
+            };
+            let factor =
+                substep_s * f.peak_slope_n_s_per_m(2.0 * plant.supply_pressure_pa) / plant.mass_kg;
+            if factor > MAX_FRICTION_STEP_FACTOR {
+                return Err(c.fail(
+                    "imperfections.breakaway_velocity_m_s",
+                    format!(
+                        "makes the seal friction too steep for plant_substep_s {substep_s}: \
+                         h·|dF/dv|/m = {factor:.3} > {MAX_FRICTION_STEP_FACTOR} at the highest \
+                         pressures; raise the breakaway velocity or shorten the sub-step"
+                    ),
+                ));
+            }
+            Some(f)
+        }
+        other => {
+            return Err(c.fail(
+                "imperfections.friction",
+                format!("must be \"tanh\" or \"stribeck\" (got \"{other}\")"),
+            ))
+        }
+    };
+    let nyquist_hz = 0.5 / substep_s;
+    let supply_ripple = SupplyRipple {
+        amplitude_pa: c.range(
+            "imperfections.supply_ripple_amplitude_pa",
+            s.supply_ripple_amplitude_pa,
+            0.0,
+            0.5 * plant.supply_pressure_pa,
+        )?,
+        frequency_hz: c.range(
+            "imperfections.supply_ripple_frequency_hz",
+            s.supply_ripple_frequency_hz,
+            0.0,
+            0.1 * nyquist_hz,
+        )?,
+        phase_rad: c.finite(
+            "imperfections.supply_ripple_phase_rad",
+            s.supply_ripple_phase_rad,
+        )?,
+    };
+    Ok(crate::hydraulics::RigImperfections {
+        valve,
+        seal_friction,
+        supply_ripple,
+    })
 }

@@ -452,9 +452,11 @@ fn rams(
             duration_s: advance.pull_duration_s,
             accel_fraction: 0.3,
             jerk_fraction: 0.25,
+            ..ReferenceSection::default()
         },
         load: Vec::new(),
         controller: raw.controller.clone(),
+        imperfections: Default::default(),
     };
     Scenario::validate(rams_file, c.path)
 }
