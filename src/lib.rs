@@ -5,7 +5,8 @@
 //! output-feedback controller, and the control group every loop steps them in),
 //! [`scenario`] (TOML scenarios), [`backend`] (what the loop drives: the standalone plant, the
 //! twin's rams or a rig over Modbus TCP), [`sim`] (the run loop), [`metrics`], [`bench`] (the
-//! engine-neutral benchmark face), [`paper`] (the reproduction of the seed paper's results),
+//! engine-neutral benchmark face), [`calibrate`] (the cylinder model's parameters from a logged
+//! run), [`paper`] (the reproduction of the seed paper's results),
 //! [`study`] (what-if studies of face straightness), [`twin`] (URDF supports and conveyor pans
 //! in rapier3d) and [`face`] (the face run on the twin); [`render`] draws a face in a window
 //! or offscreen; [`app`] holds the commands behind the binary and [`assets`] finds the shipped
@@ -18,6 +19,7 @@ pub mod app;
 pub mod assets;
 pub mod backend;
 pub mod bench;
+pub mod calibrate;
 pub mod control;
 pub mod face;
 pub mod hydraulics;

@@ -6,8 +6,8 @@ mod cli;
 use anyhow::{Context, Result};
 use clap::Parser;
 use cli::{
-    BenchFaceArgs, BenchWhat, Cli, Command, RigArgs, RigEmulatorArgs, RunArgs, SnapshotArgs,
-    StudyReportArgs, StudyWhat, ViewArgs,
+    BenchFaceArgs, BenchWhat, CalibrateArgs, Cli, Command, RigArgs, RigEmulatorArgs, RunArgs,
+    SnapshotArgs, StudyReportArgs, StudyWhat, ViewArgs,
 };
 use facetwin::app::{self, rig, view::Viewer};
 use facetwin::recording_log::LogTarget;
@@ -62,7 +62,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Run(args)) => run_command(args),
-        None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None)),
+        None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None), None),
         Some(Command::Compare {
             scenario,
             out,
@@ -71,6 +71,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Paper { out }) => paper(&out),
         Some(Command::RigEmulator(args)) => rig_emulator(args),
         Some(Command::Rig(args)) => rig(args),
+        Some(Command::Calibrate(args)) => calibrate(&args),
         Some(Command::Snapshot(args)) => snapshot(&args),
         Some(Command::View(args)) => view(&args),
         Some(Command::Bench { what }) => bench(what),
@@ -112,6 +113,7 @@ fn run_command(args: RunArgs) -> Result<()> {
             &args.out,
             controller,
             log.as_ref(),
+            args.calibration.as_deref(),
         )
         .with_context(|| {
             format!(
@@ -127,7 +129,14 @@ fn run_command(args: RunArgs) -> Result<()> {
     // A face run opens the window when a display is present, unless told to run headless or
     // asked for a rerun log (which the headless run writes).
     let window = (!args.headless && log.is_none()).then_some(args.script);
-    run_scenario(args.scenario, args.out, controller, log, window)
+    run_scenario(
+        args.scenario,
+        args.out,
+        controller,
+        log,
+        window,
+        args.calibration,
+    )
 }
 
 /// `window`: open the viewer on a face scenario when a display is present (with this script).
@@ -137,9 +146,21 @@ fn run_scenario(
     controller: Option<ControllerKind>,
     log: Option<LogTarget>,
     window: Option<Option<PathBuf>>,
+    calibration: Option<PathBuf>,
 ) -> Result<()> {
     let scenario = scenario.unwrap_or_else(app::default_face_scenario);
     let face = app::run::is_face_scenario(&scenario);
+    if let Some(c) = calibration {
+        anyhow::ensure!(
+            !face,
+            "--calibration overlays a cylinder scenario, not a face"
+        );
+        let m = app::run::run_calibrated(&scenario, Some(&c), &out, controller, log.as_ref())
+            .with_context(|| format!("running {} with {}", scenario.display(), c.display()))?;
+        println!("{}", serde_json::to_string_pretty(&m)?);
+        eprintln!("wrote {}", out.display());
+        return Ok(());
+    }
     if let (true, Some(script)) = (face, window) {
         match app::view::face_window(&scenario, controller, script.as_deref())? {
             Some(Viewer::Closed(outcome)) => return print_window_run(&outcome, &out),
@@ -209,6 +230,7 @@ fn rig_emulator(args: RigEmulatorArgs) -> Result<()> {
             .twin
             .map(|f| f.unwrap_or_else(app::default_face_scenario)),
         twin_supports: args.twin_supports,
+        calibration: args.calibration,
     };
     rig::run_emulator(&opts, |addr| {
         eprintln!("rig emulator serving {} on {addr}", opts.map.display());
@@ -227,6 +249,7 @@ fn rig(args: RigArgs) -> Result<()> {
         duration_s: args.duration_s,
         out: args.out,
         ctrl_c: true,
+        calibration: args.calibration,
     };
     if !opts.arm {
         eprintln!("not armed: reading and reporting only, no outputs written");
@@ -235,6 +258,27 @@ fn rig(args: RigArgs) -> Result<()> {
     println!("{}", serde_json::to_string_pretty(&report.metrics)?);
     println!("{}", report.timing.to_text());
     eprintln!("wrote {}", opts.out.display());
+    Ok(())
+}
+
+/// `facetwin calibrate`.
+fn calibrate(args: &CalibrateArgs) -> Result<()> {
+    let opts = facetwin::calibrate::CalibrateOptions {
+        log: args.log.clone(),
+        held_out: args.held_out.clone(),
+        map: args.map.clone(),
+        scenario: args.scenario.clone(),
+        out: args.out.clone(),
+        segment_s: args.segment_s,
+    };
+    let id = facetwin::calibrate::calibrate(&opts)
+        .with_context(|| format!("calibrating from {}", args.log.display()))?;
+    print!("{}", id.to_text());
+    eprintln!(
+        "wrote {} and {}",
+        args.out.display(),
+        facetwin::calibrate::plot_path(&args.out).display()
+    );
     Ok(())
 }
 

@@ -47,6 +47,9 @@ pub enum AppError {
     /// The twin backend could not be built.
     #[error(transparent)]
     TwinBackend(#[from] crate::backend::twin::TwinBackendError),
+    /// A calibration could not be read or applied.
+    #[error(transparent)]
+    Calibration(#[from] crate::calibrate::CalibrateError),
     /// A backend stopped a run (its results up to there are written).
     #[error("{0}")]
     Stopped(String),

@@ -67,6 +67,9 @@ pub enum RigError {
         /// Output folder.
         out: String,
     },
+    /// A calibration could not be read or applied.
+    #[error(transparent)]
+    Calibration(#[from] crate::calibrate::CalibrateError),
     /// The twin could not be built as the emulated rig.
     #[error("twin: {0}")]
     Twin(String),
@@ -91,6 +94,8 @@ pub struct RigOptions {
     pub out: PathBuf,
     /// Install a Ctrl-C handler that trips the watchdog.
     pub ctrl_c: bool,
+    /// A calibration overlaid on the scenario: the controller's model.
+    pub calibration: Option<PathBuf>,
 }
 
 /// Loop-timing summary of a real-time run.
@@ -383,6 +388,9 @@ pub fn write_rig_logs(
 pub fn run_rig(opts: &RigOptions) -> Result<RigReport, RigError> {
     let map = ChannelMap::load(&opts.map)?;
     let mut scenario = Scenario::load(&opts.scenario)?;
+    if let Some(c) = &opts.calibration {
+        crate::calibrate::overlay(&mut scenario, c)?;
+    }
     if let Some(kind) = opts.controller {
         scenario.controller_kind = kind;
     }
@@ -450,12 +458,17 @@ pub struct EmulatorOptions {
     pub twin: Option<PathBuf>,
     /// The twin's driven supports (empty: the middle ones).
     pub twin_supports: Vec<usize>,
+    /// A calibration overlaid on the scenario: the emulated plant.
+    pub calibration: Option<PathBuf>,
 }
 
 /// Build an emulator configuration from files.
 pub fn emulator_config(opts: &EmulatorOptions) -> Result<EmulatorConfig, RigError> {
     let map = ChannelMap::load(&opts.map)?;
     let mut scenario = Scenario::load(&opts.scenario)?;
+    if let Some(c) = &opts.calibration {
+        crate::calibrate::overlay(&mut scenario, c)?;
+    }
     if let Some(a) = opts.noise_m {
         scenario.sensor.noise = if a > 0.0 {
             NoiseKind::Uniform

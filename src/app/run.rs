@@ -129,7 +129,19 @@ pub fn run_scenario(
     controller: Option<ControllerKind>,
     log: Option<&LogTarget>,
 ) -> Result<RunMetrics, AppError> {
-    let s = load_scenario(scenario, controller)?;
+    run_calibrated(scenario, None, out, controller, log)
+}
+
+/// [`run_scenario`] with the calibration file `calibration` overlaid on the scenario
+/// (`facetwin run --calibration FILE`; see [`crate::calibrate::file`]).
+pub fn run_calibrated(
+    scenario: &Path,
+    calibration: Option<&Path>,
+    out: &Path,
+    controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
+) -> Result<RunMetrics, AppError> {
+    let s = load_scenario(scenario, controller, calibration)?;
     let mut plant = crate::backend::PlantBackend::from_scenario(&s);
     run_on_backend(&s, &mut plant, out, log)
 }
@@ -144,17 +156,26 @@ pub fn run_scenario_on_twin(
     out: &Path,
     controller: Option<ControllerKind>,
     log: Option<&LogTarget>,
+    calibration: Option<&Path>,
 ) -> Result<RunMetrics, AppError> {
-    let s = load_scenario(scenario, controller)?;
+    let s = load_scenario(scenario, controller, calibration)?;
     let mut twin = crate::backend::TwinBackend::new(FaceScenario::load(face)?, &s, supports)?;
     run_on_backend(&s, &mut twin, out, log)
 }
 
-/// A cylinder scenario with its controller replaced by `controller` when given.
-fn load_scenario(path: &Path, controller: Option<ControllerKind>) -> Result<Scenario, AppError> {
+/// A cylinder scenario with its controller replaced by `controller` and the calibration
+/// `calibration` overlaid, when given.
+fn load_scenario(
+    path: &Path,
+    controller: Option<ControllerKind>,
+    calibration: Option<&Path>,
+) -> Result<Scenario, AppError> {
     let mut s = Scenario::load(path)?;
     if let Some(kind) = controller {
         s.controller_kind = kind;
+    }
+    if let Some(c) = calibration {
+        crate::calibrate::overlay(&mut s, c)?;
     }
     Ok(s)
 }

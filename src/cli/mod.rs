@@ -13,7 +13,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use values::{
     parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s,
-    parse_shard, parse_size, parse_supports, parse_time_s,
+    parse_segment_s, parse_shard, parse_size, parse_supports, parse_time_s,
 };
 
 #[derive(Parser)]
@@ -110,6 +110,9 @@ pub(crate) enum Command {
     RigEmulator(RigEmulatorArgs),
     /// Run PI or ROC against a rig over Modbus TCP; without --arm it only reads and reports.
     Rig(RigArgs),
+    /// Identify a cylinder model's parameters from a logged run (valve gains, dead band, lag,
+    /// damping, friction, leakage, bulk modulus) and write calibration.toml for --calibration.
+    Calibrate(CalibrateArgs),
     /// Render one frame of a face offscreen to a PNG (no display needed).
     Snapshot(SnapshotArgs),
     /// Open the interactive viewer (falls back to a snapshot when there is no display).
@@ -157,6 +160,31 @@ pub(crate) struct RunArgs {
     /// Which supports' rams the twin drives (comma-separated; default the middle ones).
     #[arg(long, value_name = "I,J,…", value_delimiter = ',', requires = "twin")]
     pub(crate) twin_supports: Vec<usize>,
+    /// Overlay this calibration (from `facetwin calibrate`) on a cylinder scenario.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) calibration: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub(crate) struct CalibrateArgs {
+    /// The identification run's timeseries.csv (from `facetwin rig` or `facetwin run`).
+    #[arg(long)]
+    pub(crate) log: PathBuf,
+    /// A second run's timeseries.csv to judge the fit on (default: the log's last quarter).
+    #[arg(long)]
+    pub(crate) held_out: Option<PathBuf>,
+    /// The rig's channel map: without pressure channels, positions only are fitted.
+    #[arg(long)]
+    pub(crate) map: Option<PathBuf>,
+    /// The nominal scenario: known parameters (areas, mass, volumes, supply), loads, start.
+    #[arg(long, default_value = "assets/scenarios/paper-rig-real.toml")]
+    pub(crate) scenario: PathBuf,
+    /// Where to write the calibration (the plot goes beside it as <stem>_fit.png).
+    #[arg(long, default_value = "calibration.toml")]
+    pub(crate) out: PathBuf,
+    /// Segment length of the output-error fit [s] (0.05 to 60).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_segment_s)]
+    pub(crate) segment_s: f64,
 }
 
 #[derive(Args)]
@@ -194,6 +222,9 @@ pub(crate) struct RigEmulatorArgs {
     /// Which supports' rams the twin serves (comma-separated; default the middle ones).
     #[arg(long, value_name = "I,J,…", value_delimiter = ',', requires = "twin")]
     pub(crate) twin_supports: Vec<usize>,
+    /// Overlay this calibration (from `facetwin calibrate`) on the emulated plant.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) calibration: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -219,6 +250,10 @@ pub(crate) struct RigArgs {
     /// Output folder.
     #[arg(long, default_value = "out/rig")]
     pub(crate) out: PathBuf,
+    /// Overlay this calibration (from `facetwin calibrate`) on the scenario: the controller's
+    /// model.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) calibration: Option<PathBuf>,
 }
 
 #[derive(Args)]

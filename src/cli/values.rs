@@ -65,6 +65,11 @@ pub(crate) fn parse_run_s(s: &str) -> Result<f64, String> {
     number_in(s, 0.0, true, MAX_DURATION_S, "s")
 }
 
+/// A calibration segment length [s], 0.05 to 60.
+pub(crate) fn parse_segment_s(s: &str) -> Result<f64, String> {
+    number_in(s, 0.05, false, 60.0, "s")
+}
+
 /// A simulated time [s] from 0 to [`MAX_DURATION_S`].
 pub(crate) fn parse_time_s(s: &str) -> Result<f64, String> {
     number_in(s, 0.0, false, MAX_DURATION_S, "s")
