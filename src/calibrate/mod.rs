@@ -340,6 +340,15 @@ pub fn calibrate(opts: &CalibrateOptions) -> Result<Identification, CalibrateErr
     let nominal = Scenario::load(&opts.scenario)?;
     let mut log = RunLog::load(&opts.log)?;
     let mut held_out = opts.held_out.as_deref().map(RunLog::load).transpose()?;
+    for l in std::iter::once(&log).chain(held_out.as_ref()) {
+        if let Some(n) = l.missed_deadlines.filter(|n| *n > 0) {
+            tracing::warn!(
+                "{}: {n} cycles missed their deadline (loop_timing.csv); where the loop skipped \
+                 periods against a lockstep emulator, the logged times are not the plant's",
+                l.path.display()
+            );
+        }
+    }
     let stroke_m = nominal.plant.stroke_max_m - nominal.plant.stroke_min_m;
     if let Some(map_path) = &opts.map {
         let map = crate::backend::modbus::ChannelMap::load(map_path)?;
