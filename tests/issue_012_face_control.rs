@@ -376,3 +376,75 @@ fn the_model_observer_finds_the_velocity_and_the_acceleration() {
         "â off by {worst_a} m/s² (peak {peak_a})"
     );
 }
+
+/// The integral action (`integral_gain_per_s2`) removes the steady error backstepping leaves
+/// under a constant model error: the paper's cylinder (k = 20 /s, compensator off, the
+/// model's valve gain 10 % high, 10 kN of friction it does not know) following a 10 mm/s
+/// ramp lags it by a steady e_1 without the action (measured 0.114 mm) and, with λ = 100 /s²,
+/// by no more than the one sample of travel the loop's hold leaves (10 µm; measured 9.95 µm),
+/// over the last second of a 3 s ramp.
+#[test]
+fn the_integral_action_removes_the_steady_error_of_a_model_mismatch() {
+    use facetwin::hydraulics::CylinderPlant;
+    use facetwin::load::FrictionLoad;
+    let steady_error = |lambda: f64| -> f64 {
+        let path = asset("assets/scenarios/paper-sim.toml");
+        let text = std::fs::read_to_string(&path)
+            .expect("paper-sim.toml")
+            .replacen(
+                "[controller.roc]",
+                &format!(
+                    "[controller.roc]\nintegral_gain_per_s2 = {lambda:?}\nmodel_valve_gain_scale = 1.1"
+                ),
+                1,
+            )
+            .replacen("enabled = true\ninputs", "enabled = false\ninputs", 1);
+        let s = Scenario::from_toml(&text, &path).expect("scenario");
+        let load = FrictionLoad {
+            friction_n: 10_000.0,
+            friction_velocity_m_s: 0.02,
+            disturbance_amplitude_n: 0.0,
+            disturbance_frequency_rad_s: 0.0,
+            disturbance_phase_rad: 0.0,
+        };
+        let (y0, v) = (0.3, 0.01);
+        let mut plant = CylinderPlant::at_rest(s.plant, y0, 0.0);
+        let mut roc = RocController::new(s.roc_config());
+        roc.reset(y0);
+        let t = s.control_period_s;
+        let mut worst = 0.0_f64;
+        for k in 0..(3.0 / t) as usize {
+            let ts = k as f64 * t;
+            let lead = ts + roc.reference_lead_s();
+            let input = ControlInput {
+                t_s: ts,
+                measured_position_m: plant.state.position_m,
+                measured_pressures: None,
+                true_state: None,
+                reference: ReferenceSample {
+                    position_m: y0 + v * lead,
+                    velocity_m_s: v,
+                    ..Default::default()
+                },
+                neighbours: &[],
+            };
+            let u = roc.update(&input).command_v;
+            roc.observe_applied(u);
+            plant.advance_by(ts, t, s.plant_substep_s, u, &load);
+            if ts > 2.0 {
+                worst = worst.max((plant.state.position_m - (y0 + v * (ts + t))).abs());
+            }
+        }
+        worst
+    };
+    let (without, with) = (steady_error(0.0), steady_error(100.0));
+    let one_sample_m = 0.01 * 0.001;
+    assert!(
+        without > 8.0 * one_sample_m,
+        "no steady error to remove: {without} m"
+    );
+    assert!(
+        with < 1.5 * one_sample_m,
+        "{with} m with, {without} m without"
+    );
+}

@@ -145,7 +145,13 @@ impl Controller for IdealController {
         let z = [y + h * v + 0.5 * h * h * x3, v + h * x3, x3];
         let r = &input.reference;
 
-        let b = Backstepping::of(z, r, (c.k1_per_s, c.k2_per_s), &c.sync, input.neighbours);
+        let b = Backstepping::of(
+            z,
+            r,
+            (c.k1_per_s, c.k2_per_s),
+            (&c.sync, input.neighbours),
+            [0.0; 3],
+        );
         let (own, e2, dalpha2, e3) = (b.own, b.e2, b.dalpha2, b.e3);
 
         // the model's terms at the true state and the measured pressures (eq 10)

@@ -38,6 +38,11 @@
 //!   so d̂ [m/s²] carries the load the pressures push against (−F_L/m), and
 //!   z = (ŷ, v̂, a_h + d̂), predicted over h as the differentiator's. The differentiator runs
 //!   beside it and takes over on a sample without valid pressures.
+//! * Integral action (beyond the paper; `integral_gain_per_s2` = λ, 0 by default): with
+//!   χ = ∫e_1 dt since the move's reset, α_1 = −k_1·e_1 − λ·χ − s_0 + ẏ_d (so α̇_1 gains
+//!   −λ·e_1 and α̈_1 −λ·ė_1). Backstepping alone leaves a steady e_1 of
+//!   ΔD/(k_1 + k_3 + k_1·k_2·k_3) for a constant model error ΔD [m/s³]; with χ it goes to zero.
+//!   |λ·χ| is held within [`INTEGRAL_AUTHORITY_M_S`].
 //! * Missed samples ([`Controller::skip`], an overrun on hardware) advance the differentiator
 //!   by prediction alone (no correction), so its estimates stay on the elapsed time.
 //!
@@ -50,6 +55,10 @@ use super::{
     ControlInput, ControlOutput, Controller, SyncConfig, TrackingEstimate, APPLIED_TOLERANCE_V,
 };
 use serde::Serialize;
+
+/// The most the integral action may add to α_1, λ·|χ| [m/s]: a tenth of a pull's peak speed,
+/// so that what it winds up while the valve saturates cannot drive the rod on its own.
+const INTEGRAL_AUTHORITY_M_S: f64 = 0.02;
 
 /// A signal that can feed the compensator's input λ.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -134,6 +143,8 @@ pub struct RocConfig {
     /// The model-based state observer in place of the differentiator: its bandwidth ω_m
     /// [rad/s] (`None`: off, the paper's differentiator).
     pub model_observer_rad_s: Option<f64>,
+    /// Integral action λ on e_1 [1/s²] (0: none, the paper's law; module doc).
+    pub integral_gain_per_s2: f64,
 }
 
 /// The ROC.
@@ -162,12 +173,15 @@ pub struct RocController {
     model_observer: Option<[f64; 4]>,
     /// The command the valve got over the last period [V].
     last_command_v: f64,
+    /// χ = ∫e_1 dt since the reset [m·s], for the integral action.
+    error_integral_m_s: f64,
 }
 
 /// The error chain of eqs 16–23 at one sample, shared by the ROC and the ideal reference:
 /// with z = (z_1, z_2, z_3) and the reference y_d, e_1 = z_1 − y_d, α_1 = −k_1·e_1 − s_0 + ẏ_d,
 /// e_2 = z_2 − α_1, α_2 = −e_1 − k_2·e_2 + α̇_1, e_3 = z_3 − α_2, with α̇_1 and α̇_2 formed
-/// analytically (module doc) and s the synchronisation coupling.
+/// analytically (module doc) and s the synchronisation coupling plus the integral action's
+/// (λ·χ, λ·e_1, λ·ė_1).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Backstepping {
     /// e_1 and its two derivatives (this cylinder's estimate, for its neighbours).
@@ -188,15 +202,16 @@ impl Backstepping {
         z: [f64; 3],
         r: &crate::reference::ReferenceSample,
         (k1, k2): (f64, f64),
-        sync: &SyncConfig,
-        neighbours: &[TrackingEstimate],
+        (sync, neighbours): (&SyncConfig, &[TrackingEstimate]),
+        integral: [f64; 3],
     ) -> Self {
         let own = TrackingEstimate {
             error_m: z[0] - r.position_m,
             error_rate_m_s: z[1] - r.velocity_m_s,
             error_accel_m_s2: z[2] - r.acceleration_m_s2,
         };
-        let s = sync.coupling(&own, neighbours);
+        let c = sync.coupling(&own, neighbours);
+        let s = [c[0] + integral[0], c[1] + integral[1], c[2] + integral[2]];
         let (e1, de1, dde1) = (own.error_m, own.error_rate_m_s, own.error_accel_m_s2);
         let alpha1 = -k1 * e1 - s[0] + r.velocity_m_s;
         let dalpha1 = -k1 * de1 - s[1] + r.acceleration_m_s2;
@@ -281,6 +296,7 @@ impl RocController {
             observer: None,
             model_observer: None,
             last_command_v: 0.0,
+            error_integral_m_s: 0.0,
         }
     }
 
@@ -415,6 +431,7 @@ impl Controller for RocController {
         self.observer = None;
         self.model_observer = None;
         self.last_command_v = 0.0;
+        self.error_integral_m_s = 0.0;
     }
 
     fn observe_applied(&mut self, applied_v: f64) {
@@ -462,7 +479,27 @@ impl Controller for RocController {
         let c = &self.cfg;
         let r = &input.reference;
 
-        let b = Backstepping::of(z, r, (c.k1_per_s, c.k2_per_s), &c.sync, input.neighbours);
+        let integral = if c.integral_gain_per_s2 > 0.0 {
+            let lambda = c.integral_gain_per_s2;
+            let limit = INTEGRAL_AUTHORITY_M_S / lambda;
+            self.error_integral_m_s = (self.error_integral_m_s
+                + (z[0] - r.position_m) * c.sample_period_s)
+                .clamp(-limit, limit);
+            [
+                lambda * self.error_integral_m_s,
+                lambda * (z[0] - r.position_m),
+                lambda * (z[1] - r.velocity_m_s),
+            ]
+        } else {
+            [0.0; 3]
+        };
+        let b = Backstepping::of(
+            z,
+            r,
+            (c.k1_per_s, c.k2_per_s),
+            (&c.sync, input.neighbours),
+            integral,
+        );
         let (own, e1, e2, dalpha2, e3) = (b.own, b.own.error_m, b.e2, b.dalpha2, b.e3);
 
         let d_hat = if c.nnc_enabled {

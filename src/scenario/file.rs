@@ -465,6 +465,9 @@ pub struct RocSection {
     /// The model-based observer's bandwidth [rad/s].
     #[serde(default = "default_model_observer")]
     pub model_observer_rad_s: f64,
+    /// Integral action on e_1 [1/s²] (0: none, the paper's law).
+    #[serde(default)]
+    pub integral_gain_per_s2: f64,
     /// Differentiator.
     #[serde(default)]
     pub hod: HodSection,
@@ -509,6 +512,7 @@ impl Default for RocSection {
             pressure_observer_rad_s: default_pressure_observer(),
             model_observer: false,
             model_observer_rad_s: default_model_observer(),
+            integral_gain_per_s2: 0.0,
             hod: HodSection::default(),
             nnc: NncSection::default(),
         }

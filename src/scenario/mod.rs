@@ -254,6 +254,7 @@ impl Scenario {
             sync: self.sync,
             pressure_observer_rad_s: r.pressure_feedback.then_some(r.pressure_observer_rad_s),
             model_observer_rad_s: r.model_observer.then_some(r.model_observer_rad_s),
+            integral_gain_per_s2: r.integral_gain_per_s2,
         }
     }
 

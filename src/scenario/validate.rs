@@ -415,6 +415,10 @@ fn validate_roc(c: &Checker, r: &RocSection) -> Result<(), ScenarioError> {
         "controller.roc.model_observer_rad_s",
         r.model_observer_rad_s,
     )?;
+    c.non_negative(
+        "controller.roc.integral_gain_per_s2",
+        r.integral_gain_per_s2,
+    )?;
     c.positive(
         "controller.roc.robust_boundary_m_s2",
         r.robust_boundary_m_s2,
