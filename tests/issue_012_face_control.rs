@@ -14,10 +14,12 @@
 //! load its pressures push against, the ideal reference the load it is fed, and a rig refuses
 //! the ideal reference.
 
-use facetwin::control::{ControlInput, Controller, IdealController, RocController, TrueState};
+use facetwin::control::{
+    ControlInput, Controller, IdealController, RocConfig, RocController, TrueState,
+};
 use facetwin::face::cycle::Phase;
 use facetwin::face::{FaceScenario, FaceSim};
-use facetwin::hydraulics::ChamberPressures;
+use facetwin::hydraulics::{ChamberPressures, CylinderPlant};
 use facetwin::reference::ReferenceSample;
 use facetwin::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -220,6 +222,18 @@ fn pressures_for(s: &Scenario, force_n: f64) -> ChamberPressures {
     }
 }
 
+/// 10 kN of Coulomb friction (v_s = 20 mm/s), no disturbance: a load the controller's model
+/// does not know.
+fn unmodelled_friction() -> facetwin::load::FrictionLoad {
+    facetwin::load::FrictionLoad {
+        friction_n: 10_000.0,
+        friction_velocity_m_s: 0.02,
+        disturbance_amplitude_n: 0.0,
+        disturbance_frequency_rad_s: 0.0,
+        disturbance_phase_rad: 0.0,
+    }
+}
+
 fn sample(
     t_s: f64,
     y_m: f64,
@@ -337,16 +351,8 @@ fn a_rig_refuses_the_ideal_reference() {
 /// command (measured: 0.03 mm/s and 1.3 %).
 #[test]
 fn the_model_observer_finds_the_velocity_and_the_acceleration() {
-    use facetwin::hydraulics::CylinderPlant;
-    use facetwin::load::FrictionLoad;
     let s = paper_scenario("model_observer = true\nmodel_observer_rad_s = 100.0");
-    let load = FrictionLoad {
-        friction_n: 10_000.0,
-        friction_velocity_m_s: 0.02,
-        disturbance_amplitude_n: 0.0,
-        disturbance_frequency_rad_s: 0.0,
-        disturbance_phase_rad: 0.0,
-    };
+    let load = unmodelled_friction();
     let mut plant = CylinderPlant::at_rest(s.plant, 0.4, 0.0);
     let mut roc = RocController::new(s.roc_config());
     roc.reset(0.4);
@@ -385,31 +391,17 @@ fn the_model_observer_finds_the_velocity_and_the_acceleration() {
 /// over the last second of a 3 s ramp.
 #[test]
 fn the_integral_action_removes_the_steady_error_of_a_model_mismatch() {
-    use facetwin::hydraulics::CylinderPlant;
-    use facetwin::load::FrictionLoad;
     let steady_error = |lambda: f64| -> f64 {
-        let path = asset("assets/scenarios/paper-sim.toml");
-        let text = std::fs::read_to_string(&path)
-            .expect("paper-sim.toml")
-            .replacen(
-                "[controller.roc]",
-                &format!(
-                    "[controller.roc]\nintegral_gain_per_s2 = {lambda:?}\nmodel_valve_gain_scale = 1.1"
-                ),
-                1,
-            )
-            .replacen("enabled = true\ninputs", "enabled = false\ninputs", 1);
-        let s = Scenario::from_toml(&text, &path).expect("scenario");
-        let load = FrictionLoad {
-            friction_n: 10_000.0,
-            friction_velocity_m_s: 0.02,
-            disturbance_amplitude_n: 0.0,
-            disturbance_frequency_rad_s: 0.0,
-            disturbance_phase_rad: 0.0,
-        };
+        let s = paper_scenario(&format!(
+            "integral_gain_per_s2 = {lambda:?}\nmodel_valve_gain_scale = 1.1"
+        ));
+        let load = unmodelled_friction();
         let (y0, v) = (0.3, 0.01);
         let mut plant = CylinderPlant::at_rest(s.plant, y0, 0.0);
-        let mut roc = RocController::new(s.roc_config());
+        let mut roc = RocController::new(RocConfig {
+            nnc_enabled: false,
+            ..s.roc_config()
+        });
         roc.reset(y0);
         let t = s.control_period_s;
         let mut worst = 0.0_f64;

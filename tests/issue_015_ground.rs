@@ -308,9 +308,9 @@ fn a_bad_floor_profile_names_the_key_and_the_survey_line() {
 }
 
 /// The rams' port reliefs (`[ram_relief]`): with them on, the small face runs its cycle stable
-/// with every ram chamber at or above tank pressure and none above the relief's cracking
-/// pressure plus its band (the rod side is held at the cracking pressure, the cap side
-/// relieves along its characteristic); a cracking pressure at or below the supply is refused,
+/// with every ram chamber at or above tank pressure, some above the supply (the clamp is gone)
+/// and none above the relief's cracking pressure plus its band (the rod side is held at the
+/// cracking pressure, the cap side relieves along its characteristic); a cracking pressure at or below the supply is refused,
 /// naming the key.
 #[test]
 fn the_rams_port_reliefs_bound_their_chambers() {
@@ -335,7 +335,10 @@ fn the_rams_port_reliefs_bound_their_chambers() {
     assert_eq!(m.cycles[0].pulls.len(), 4);
     assert!(lowest >= p_r, "a ram chamber at {lowest} Pa");
     assert!(highest <= 40e6, "a ram chamber at {highest} Pa");
-    assert!(highest > 0.5 * p_s, "the rams never loaded: {highest} Pa");
+    assert!(
+        highest > p_s,
+        "no ram chamber rose above the supply: {highest} Pa"
+    );
 
     let text = std::fs::read_to_string(asset("tests/fixtures/face-small.toml"))
         .expect("face-small.toml")

@@ -261,7 +261,7 @@ pub fn identify(
     let params: &[Param] = if log.has_pressures() {
         &Param::WITH_PRESSURES
     } else {
-        &Param::WITHOUT_PRESSURES
+        Param::without_pressures()
     };
     let base = nominal_model(nominal);
     let shooting = Shooting {

@@ -45,19 +45,7 @@ pub enum Param {
 }
 
 impl Param {
-    /// The parameters identified from positions alone.
-    pub const WITHOUT_PRESSURES: [Param; 8] = [
-        Param::ExtensionGain,
-        Param::RetractionGain,
-        Param::DeadBand,
-        Param::ValveLag,
-        Param::ViscousDamping,
-        Param::SealCoulomb,
-        Param::BreakawayRatio,
-        Param::Leakage,
-    ];
-
-    /// The parameters identified with pressures.
+    /// The parameters identified with pressures: those of positions alone, then β.
     pub const WITH_PRESSURES: [Param; 9] = [
         Param::ExtensionGain,
         Param::RetractionGain,
@@ -69,6 +57,11 @@ impl Param {
         Param::Leakage,
         Param::BulkModulus,
     ];
+
+    /// The parameters identified from positions alone (all but β).
+    pub fn without_pressures() -> &'static [Param] {
+        &Self::WITH_PRESSURES[..8]
+    }
 
     /// The key in `calibration.toml`.
     pub fn key(self) -> &'static str {

@@ -374,6 +374,7 @@ impl RocController {
         let w = self.cfg.model_observer_rad_s?;
         let t = self.cfg.sample_period_s;
         let u = self.last_command_v;
+        let positive = u >= 0.0;
         let x = self
             .model_observer
             .get_or_insert([estimate[0], estimate[1], estimate[2], 0.0]);
@@ -383,7 +384,6 @@ impl RocController {
         let (l1, l2, l3, l4) = (4.0 * w, 6.0 * w * w, 4.0 * w * w * w, w * w * w * w);
         for _ in 0..steps as usize {
             let st = self.model.state_terms(x[0], x[1], x[2]);
-            let positive = u >= 0.0;
             let p = self.model.pressures_for_force_pa(st.force_n, positive);
             let f1 = self.model.valve_term(&st, p, positive);
             let jerk = f1 * u + st.f2 * x[1] + st.f3 * x[2] + st.h(p) + x[3];
@@ -482,14 +482,10 @@ impl Controller for RocController {
         let integral = if c.integral_gain_per_s2 > 0.0 {
             let lambda = c.integral_gain_per_s2;
             let limit = INTEGRAL_AUTHORITY_M_S / lambda;
-            self.error_integral_m_s = (self.error_integral_m_s
-                + (z[0] - r.position_m) * c.sample_period_s)
-                .clamp(-limit, limit);
-            [
-                lambda * self.error_integral_m_s,
-                lambda * (z[0] - r.position_m),
-                lambda * (z[1] - r.velocity_m_s),
-            ]
+            let (e1, de1) = (z[0] - r.position_m, z[1] - r.velocity_m_s);
+            self.error_integral_m_s =
+                (self.error_integral_m_s + e1 * c.sample_period_s).clamp(-limit, limit);
+            [lambda * self.error_integral_m_s, lambda * e1, lambda * de1]
         } else {
             [0.0; 3]
         };

@@ -307,25 +307,32 @@ fn legs(c: &Checker<'_>, l: &LegsSection) -> Result<LegConfig, ScenarioError> {
         set_command_v: c.within("legs.set_command_v", l.set_command_v, 0.0, 10.0)?,
         lower_command_v: -c.within("legs.lower_command_v", -l.lower_command_v, 0.0, 10.0)?,
         lower_distance_m: c.within("legs.lower_distance_m", l.lower_distance_m, 0.0, 0.5)?,
-        yield_valve: YieldValve {
-            cracking_pa: c.within(
+        yield_valve: relief_valve(
+            c,
+            (
                 "legs.yield_pressure_pa",
                 l.yield_pressure_pa,
                 l.set_pressure_pa,
-                100e6,
-            )?,
-            flow_gradient_m3_s_pa: c.within(
-                "legs.yield_rated_flow_m3_s",
-                l.yield_rated_flow_m3_s,
-                1e-6,
-                0.1,
-            )? / c.within(
-                "legs.yield_band_pa",
-                l.yield_band_pa,
-                1e4,
-                20e6,
-            )?,
-        },
+            ),
+            ("legs.yield_rated_flow_m3_s", l.yield_rated_flow_m3_s),
+            ("legs.yield_band_pa", l.yield_band_pa),
+        )?,
+    })
+}
+
+/// A relief valve of the characteristic Q = g·(P − P_y), g = Q_rated/ΔP_band, from its
+/// cracking pressure (key, value, the pressure it must exceed) [Pa], rated flow (key, value)
+/// [m³/s] and band (key, value) [Pa]: the legs' yield valves and the rams' port reliefs.
+fn relief_valve(
+    c: &Checker<'_>,
+    (cracking_key, cracking_pa, above_pa): (&str, f64, f64),
+    (flow_key, rated_flow_m3_s): (&str, f64),
+    (band_key, band_pa): (&str, f64),
+) -> Result<YieldValve, ScenarioError> {
+    Ok(YieldValve {
+        cracking_pa: c.within(cracking_key, cracking_pa, above_pa, 100e6)?,
+        flow_gradient_m3_s_pa: c.within(flow_key, rated_flow_m3_s, 1e-6, 0.1)?
+            / c.within(band_key, band_pa, 1e4, 20e6)?,
     })
 }
 
@@ -343,15 +350,15 @@ fn ram_limits(
     if !r.enabled {
         return Ok(ChamberLimits::Clamped);
     }
-    let cracking_pa = c.within("ram_relief.pressure_pa", r.pressure_pa, supply_pa, 100e6)?;
-    let gradient = c.within("ram_relief.rated_flow_m3_s", r.rated_flow_m3_s, 1e-6, 0.1)?
-        / c.within("ram_relief.band_pa", r.band_pa, 1e4, 20e6)?;
+    let valve = relief_valve(
+        c,
+        ("ram_relief.pressure_pa", r.pressure_pa, supply_pa),
+        ("ram_relief.rated_flow_m3_s", r.rated_flow_m3_s),
+        ("ram_relief.band_pa", r.band_pa),
+    )?;
     Ok(ChamberLimits::Physical {
-        yield_valve: Some(YieldValve {
-            cracking_pa,
-            flow_gradient_m3_s_pa: gradient,
-        }),
-        rod_relief_pa: Some(cracking_pa),
+        yield_valve: Some(valve),
+        rod_relief_pa: Some(valve.cracking_pa),
     })
 }
 
