@@ -373,6 +373,7 @@ pub(super) struct AdvanceSection {
     pub(super) preload_fraction: f64,
     #[serde(default)]
     pub(super) pull_model_load: bool,
+    pub(super) pull_model_mass_kg: Option<f64>,
     #[serde(default)]
     pub(super) push_model_pan_mass: bool,
     #[serde(default = "default_preload_command")]
@@ -428,6 +429,7 @@ impl Default for AdvanceSection {
             last_support: None,
             preload_fraction: 0.0,
             pull_model_load: false,
+            pull_model_mass_kg: None,
             push_model_pan_mass: false,
             preload_command_v: default_preload_command(),
         }

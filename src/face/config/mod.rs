@@ -122,6 +122,9 @@ pub struct AdvanceConfig {
     /// Whether the ROC's model of a pull assumes the floor's mean friction on the support's
     /// weight as its Coulomb load (else `[controller.roc] model_coulomb_load_n`, as a push).
     pub pull_model_load: bool,
+    /// The mass the ROC's model of a pull and of the alignment's correction moves assumes
+    /// [kg], where set; else the ram's `mass_kg`.
+    pub pull_model_mass_kg: Option<f64>,
     /// Whether the ROC's model of a push assumes the pan's URDF mass as the moved mass (else
     /// the ram's `mass_kg`, that of the support it pulls).
     pub push_model_pan_mass: bool,

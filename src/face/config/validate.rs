@@ -422,6 +422,10 @@ fn advance(
         last_support,
         preload_fraction: c.range("advance.preload_fraction", a.preload_fraction, 0.0, 1.0)?,
         pull_model_load: a.pull_model_load,
+        pull_model_mass_kg: a
+            .pull_model_mass_kg
+            .map(|m| c.positive("advance.pull_model_mass_kg", m))
+            .transpose()?,
         push_model_pan_mass: a.push_model_pan_mass,
         preload_command_v: c.within("advance.preload_command_v", a.preload_command_v, 0.0, 10.0)?,
     })

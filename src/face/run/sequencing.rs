@@ -93,13 +93,18 @@ impl FaceSim {
         Some(-adv.preload_command_v * ((target_n - pull_n) / band_n).clamp(-1.0, 1.0))
     }
 
-    /// What the ROC's model of a pull (or a correction move) assumes: the ram's mass
-    /// setting, and with [`crate::face::config::AdvanceConfig::pull_model_load`] the floor's
+    /// What the ROC's model of a pull (or a correction move) assumes:
+    /// [`crate::face::config::AdvanceConfig::pull_model_mass_kg`] (else the ram's mass
+    /// setting), and with [`crate::face::config::AdvanceConfig::pull_model_load`] the floor's
     /// mean friction on the support's weight μ_mean·m·g as its Coulomb load (the lowered
     /// support's legs carry no roof load), else `[controller.roc] model_coulomb_load_n`.
     pub(super) fn pull_model(&self) -> MoveModel {
         MoveModel {
-            mass_kg: self.cfg.rams.plant.mass_kg,
+            mass_kg: self
+                .cfg
+                .advance
+                .pull_model_mass_kg
+                .unwrap_or(self.cfg.rams.plant.mass_kg),
             coulomb_load_n: if self.cfg.advance.pull_model_load {
                 self.mean_floor_friction_n()
             } else {
