@@ -13,6 +13,7 @@ pub mod roof;
 pub mod run;
 pub mod scaling;
 pub mod scene;
+pub mod soft_floor;
 pub mod statics;
 pub mod straightness;
 pub mod world;

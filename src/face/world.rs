@@ -10,6 +10,7 @@
 
 use super::config::FaceScenario;
 use super::floor::FloorProfile;
+use super::soft_floor::SoftFloor;
 use crate::twin::{instantiate, load_model, Instanced, TwinError};
 use rapier3d::prelude::*;
 
@@ -138,6 +139,8 @@ pub struct FaceWorld {
     pub roof: Vec<RoofSlab>,
     /// The floor the face stands on.
     pub floor: FloorProfile,
+    /// The soft floor under the bases, support i's base its base i (none: a rigid floor).
+    pub soft_floor: Option<SoftFloor>,
 }
 
 /// The roof above one support: a kinematic slab [`FaceWorld::lower_roof`] moves down.
@@ -249,11 +252,11 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
     let flat = cfg.floor_profile.is_flat();
     // a roof that moves, or follows an uneven floor, is one slab per support
     let slab_roof = cfg.roof_convergence_m_s > 0.0 || cfg.roof_weighting.is_some() || !flat;
-    if flat {
-        add_floor_and_roof(&mut world, cfg, !slab_roof);
+    let floor = if flat {
+        add_floor_and_roof(&mut world, cfg, !slab_roof)
     } else {
-        add_height_field(&mut world, cfg);
-    }
+        add_height_field(&mut world, cfg)
+    };
     let n = cfg.supports;
     // the ram starts extended by one step plus its reserve (the conveyor was pushed)
     let step = (cfg.advance.step_m + cfg.advance.ram_reserve_m) as f32;
@@ -261,6 +264,14 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         .map(|i| build_support(&mut world, cfg, &models, i, friction[i], step))
         .collect::<Result<Vec<_>, _>>()?;
     let drive_frames = chain_conveyor(&mut world, cfg, &supports, step);
+    let soft_floor = cfg.soft_floor.map(|config| {
+        let mut soft = SoftFloor::new(config, vec![floor]);
+        for s in &supports {
+            let handles = world.bodies[s.base].colliders().to_vec();
+            soft.add_base(&mut world.colliders, s.base, &handles);
+        }
+        soft
+    });
     let roof = if slab_roof {
         supports
             .iter()
@@ -279,23 +290,29 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         pan_mass_kg: models.pan.total_mass_kg(),
         leg_static_load_n: super::statics::leg_static_loads_n(&models.support, LEG_JOINTS)?,
         frozen_since_step: false,
+        soft_floor,
     })
 }
 
 /// The floor (μ = 1; each base's own friction multiplies it) and, for a still roof, the roof
-/// half-space.
-fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario, still_roof: bool) {
+/// half-space; the floor's collider.
+fn add_floor_and_roof(
+    world: &mut PhysicsWorld,
+    cfg: &FaceScenario,
+    still_roof: bool,
+) -> ColliderHandle {
     let ground = world.insert_body(RigidBodyBuilder::fixed());
     let roof = (
         -Vector::Z,
         cfg.roof_height_m as f32,
         cfg.roof_friction as f32,
     );
+    let mut floor = None;
     for (normal, z, mu) in [(Vector::Z, 0.0, 1.0), roof]
         .into_iter()
         .take(if still_roof { 2 } else { 1 })
     {
-        world.colliders.insert_with_parent(
+        let h = world.colliders.insert_with_parent(
             ColliderBuilder::new(SharedShape::halfspace(normal))
                 .translation(Vector::new(0.0, 0.0, z))
                 .friction(mu)
@@ -304,7 +321,9 @@ fn add_floor_and_roof(world: &mut PhysicsWorld, cfg: &FaceScenario, still_roof: 
             ground,
             &mut world.bodies,
         );
+        floor.get_or_insert(h);
     }
+    floor.unwrap_or_else(ColliderHandle::invalid)
 }
 
 /// The x range the floor's height field covers [m] (30 cycles of a 0.6 m step and more
@@ -314,8 +333,8 @@ const FLOOR_CELL_M: f64 = 0.5;
 
 /// An uneven floor: a rapier height field over the face (μ = 1; each base's own friction
 /// multiplies it). Rapier's height field lies in its local x–z plane with heights along y;
-/// turned +90° about x, local y is world z and local z is world −y.
-fn add_height_field(world: &mut PhysicsWorld, cfg: &FaceScenario) {
+/// turned +90° about x, local y is world z and local z is world −y. Its collider.
+fn add_height_field(world: &mut PhysicsWorld, cfg: &FaceScenario) -> ColliderHandle {
     let half_face_m = 0.5 * PITCH_M * cfg.supports as f64 + 10.0;
     let (x0, x1) = FLOOR_X_RANGE_M;
     let nx = ((x1 - x0) / FLOOR_CELL_M).ceil() as usize + 1;
@@ -352,7 +371,7 @@ fn add_height_field(world: &mut PhysicsWorld, cfg: &FaceScenario) {
         .restitution(0.0),
         ground,
         &mut world.bodies,
-    );
+    )
 }
 
 /// Where a support at y is built: its root at the floor under x = 0, turned to the floor's
@@ -678,11 +697,24 @@ impl FaceWorld {
     /// that (it integrates nothing: user changes and contact update only), and they are
     /// enabled again; still fixed, they do not re-enter the active set. Their joints are off
     /// only during the zero-length step, so no simulated body ever loses an anchor.
+    ///
+    /// On a soft floor each base's sinkage is measured from the last step's contacts first
+    /// (not after an eviction's zero-length step, which leaves no impulses worth reading), and
+    /// the step runs with its hook.
     pub fn step(&mut self) {
-        if std::mem::take(&mut self.frozen_since_step) {
+        let evicted = std::mem::take(&mut self.frozen_since_step);
+        if evicted {
             self.evict_fixed_from_active_set();
         }
-        self.world.step();
+        match &mut self.soft_floor {
+            None => self.world.step(),
+            Some(soft) => {
+                if !evicted {
+                    soft.measure(&self.world, f64::from(self.world.integration_parameters.dt));
+                }
+                self.world.step_with_events(&*soft, &());
+            }
+        }
     }
 
     fn evict_fixed_from_active_set(&mut self) {
@@ -700,7 +732,10 @@ impl FaceWorld {
         }
         let dt = w.integration_parameters.dt;
         w.integration_parameters.dt = 0.0;
-        w.step();
+        match &self.soft_floor {
+            None => w.step(),
+            Some(soft) => w.step_with_events(soft, &()),
+        }
         w.integration_parameters.dt = dt;
         for h in &stale {
             w.bodies[*h].set_enabled(true);

@@ -165,6 +165,27 @@ pub(super) struct FloorSection {
     #[serde(default = "default_mu")]
     pub(super) pan_friction: f64,
     pub(super) profile: Option<ProfileSection>,
+    pub(super) soft: Option<SoftSection>,
+}
+
+/// `[floor.soft]`: a Winkler floor under the bases (see [`crate::face::soft_floor`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct SoftSection {
+    pub(super) enabled: bool,
+    pub(super) modulus_pa_per_m: f64,
+    pub(super) time_constant_s: f64,
+}
+
+impl Default for SoftSection {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            // a mudstone floor: 2.5 MPa of toe pressure sinks it 25 mm
+            modulus_pa_per_m: 1e8,
+            time_constant_s: 0.1,
+        }
+    }
 }
 
 /// `[floor.profile]`: the floor's shape (see [`crate::face::floor`]).
@@ -202,6 +223,7 @@ impl Default for FloorSection {
             distribution: default_distribution(),
             pan_friction: default_mu(),
             profile: None,
+            soft: None,
         }
     }
 }

@@ -210,6 +210,8 @@ pub struct FaceScenario {
     pub pan_friction: f64,
     /// The floor's shape and the seam's variation above it.
     pub floor_profile: crate::face::floor::FloorProfile,
+    /// The soft floor under the bases (`[floor.soft]`; none: rigid).
+    pub soft_floor: Option<crate::face::soft_floor::SoftFloorConfig>,
     /// Roof height above the floor [m].
     pub roof_height_m: f64,
     /// Canopy–roof friction.

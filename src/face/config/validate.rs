@@ -13,7 +13,7 @@ const MM_PER_H: f64 = 1e-3 / 3600.0;
 const MAX_CONVERGENCE_MM_PER_H: f64 = 36_000.0;
 use super::file::{
     AdvanceSection, AlignmentSection, DisturbanceSection, FaceFile, FloorSection, LegsSection,
-    RamReliefSection,
+    RamReliefSection, SoftSection,
 };
 use super::{
     leg_params, AdvanceConfig, AlignmentConfig, FaceScenario, FrictionDistribution, LegConfig,
@@ -21,6 +21,7 @@ use super::{
     MAX_LOG_POSE_RATE_HZ, MAX_PHYSICS_DT_S, MAX_PHYSICS_STEPS, MAX_SUPPORTS, MIN_MOVE_DURATION_S,
     MIN_PHYSICS_DT_S,
 };
+use crate::face::soft_floor::SoftFloorConfig;
 use crate::face::world::{PAN_YAW_LIMIT_RAD, PITCH_M};
 use crate::hydraulics::{ChamberLimits, YieldValve};
 use crate::scenario::file::{ReferenceSection, ScenarioFile};
@@ -81,6 +82,7 @@ impl FaceScenario {
             friction_distribution: floor.distribution,
             pan_friction: c.within("floor.pan_friction", raw.floor.pan_friction, 0.0, 1.5)?,
             floor_profile,
+            soft_floor: soft_floor(&c, raw.floor.soft.as_ref(), timing.physics_dt_s)?,
             roof_height_m: c.within("roof.height_m", raw.roof.height_m, 0.8, 1.8)?,
             roof_friction: c.within("roof.friction", raw.roof.friction, 0.0, 1.5)?,
             roof_convergence_m_s: c.range(
@@ -118,6 +120,44 @@ impl FaceScenario {
             source: path.to_path_buf(),
         })
     }
+}
+
+/// Softest floor a file may give [Pa/m]: 1 MPa/m sinks a base a metre under its set load.
+const MIN_FLOOR_MODULUS_PA_PER_M: f64 = 1e6;
+/// Stiffest [Pa/m]: 1 TPa/m is rigid to the micrometre.
+const MAX_FLOOR_MODULUS_PA_PER_M: f64 = 1e12;
+
+/// The floor's time constant is at least this many physics steps: the sinkage is set from
+/// the last step's contact force, and within a step or two of lag that force carries the
+/// base's own inertia back into its sinkage (at a 2 ms step a pressed base settled with
+/// τ = 5 ms and was thrown off with τ = 2 ms).
+const MIN_FLOOR_TIME_CONSTANT_STEPS: f64 = 10.0;
+
+/// `[floor.soft]`, checked (none unless enabled: a rigid floor) for a physics step
+/// `physics_dt_s` [s].
+fn soft_floor(
+    c: &Checker<'_>,
+    raw: Option<&SoftSection>,
+    physics_dt_s: f64,
+) -> Result<Option<SoftFloorConfig>, ScenarioError> {
+    let Some(s) = raw else {
+        return Ok(None);
+    };
+    let config = SoftFloorConfig {
+        modulus_pa_per_m: c.range(
+            "floor.soft.modulus_pa_per_m",
+            s.modulus_pa_per_m,
+            MIN_FLOOR_MODULUS_PA_PER_M,
+            MAX_FLOOR_MODULUS_PA_PER_M,
+        )?,
+        time_constant_s: c.range(
+            "floor.soft.time_constant_s",
+            s.time_constant_s,
+            MIN_FLOOR_TIME_CONSTANT_STEPS * physics_dt_s,
+            600.0,
+        )?,
+    };
+    Ok(s.enabled.then_some(config))
 }
 
 /// `[floor.profile]` and the seam's variation of `[roof]`.
