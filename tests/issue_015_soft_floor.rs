@@ -154,7 +154,7 @@ fn a_pressed_base_sinks_by_the_winkler_figure_and_pitches_by_its_eccentricity() 
         "toe {toe_pa} Pa, want {want_toe}"
     );
     println!(
-        "pressed base: N = {:.0} kN, sinkage {:.3} mm (Winkler {:.3} mm), pitch {:.3} mrad (Winkler {:.3} mrad), toe pressure {:.3} MPa (N/A·(1 + 6e/L) {:.3} MPa)",
+        "base pressed off centre: N = {:.0} kN, centroid sinkage {:.3} mm (Winkler {:.3} mm), pitch {:.3} mrad (Winkler {:.3} mrad), toe pressure {:.3} MPa (N/A·(1 + 6e/L) {:.3} MPa)",
         load_n / 1e3,
         sink * 1e3,
         want * 1e3,
@@ -328,4 +328,38 @@ fn a_bad_soft_floor_key_names_the_file_and_the_key() {
     )
     .expect("face");
     assert!(cfg.soft_floor.is_none());
+}
+
+/// The floor's modulus is a study axis like any dotted key: every case's scenario carries its
+/// value, and a value out of range rejects the study, naming the axis's key.
+#[test]
+fn the_soft_floor_modulus_is_a_study_axis() {
+    use facetwin::study::{design, Study};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let study = |values: &str| -> Result<Study, String> {
+        let path = dir.path().join("soft.toml");
+        std::fs::write(
+            &path,
+            format!(
+                "name = \"soft\"\nbase = \"{}\"\n\n[[axis]]\nkey = \"floor.soft.enabled\"\nvalues = [true]\n\n[[axis]]\nkey = \"floor.soft.modulus_pa_per_m\"\nvalues = {values}\n",
+                asset("tests/fixtures/face-small.toml").display()
+            ),
+        )
+        .expect("write study");
+        Study::load(&path).map_err(|e| e.to_string())
+    };
+    let s = study("[3e7, 1e8, 1e9]").expect("study");
+    let moduli: Vec<f64> = design::cases(&s)
+        .iter()
+        .map(|c| {
+            s.scenario(c)
+                .expect("case")
+                .soft_floor
+                .expect("a soft floor")
+                .modulus_pa_per_m
+        })
+        .collect();
+    assert_eq!(moduli, [3e7, 1e8, 1e9]);
+    let e = study("[1e8, 0.5]").expect_err("a modulus of 0.5 Pa/m");
+    assert!(e.contains("floor.soft.modulus_pa_per_m"), "{e}");
 }
