@@ -290,12 +290,25 @@ fn a_face_on_a_soft_floor_runs_a_full_cycle() {
             "base {i} advanced {advance_mm} mm"
         );
     }
-    // every base stands sunk into the floor after the cycle
+    // every base stands sunk into the floor after the cycle, and metrics.json says how far
     let soft = sim.face.soft_floor.as_ref().expect("soft floor");
-    for i in 0..4 {
+    let records = m.soft_floor.as_ref().expect("the soft floor's records");
+    assert_eq!(records.len(), 4);
+    for (i, r) in records.iter().enumerate() {
         let s = soft.sinkage(i);
         assert!(s.centroid_m > 1e-3, "base {i}: {s:?}");
+        assert!((r.sinkage_mm - s.centroid_m * 1e3).abs() < 1e-9, "{r:?}");
+        // loaded towards its toe: its deepest point is deeper than its centroid
+        assert!(
+            r.peak_pressure_mpa > K_PA_PER_M * s.centroid_m / 1e6
+                && r.peak_sinkage_mm >= r.sinkage_mm,
+            "{r:?}"
+        );
     }
+    let rigid = FaceSim::new(small_face(false, 0.5))
+        .expect("face")
+        .metrics();
+    assert!(rigid.soft_floor.is_none());
 }
 
 #[test]

@@ -72,6 +72,17 @@ pub fn summary(m: &FaceMetrics) -> String {
             );
         }
     }
+    if let Some(floor) = &m.soft_floor {
+        let most = |f: fn(&crate::face::soft_floor::SinkageRecord) -> f64| {
+            floor.iter().map(f).fold(0.0, f64::max)
+        };
+        let _ = writeln!(
+            s,
+            "soft floor: deepest sinkage {:.2} mm at a base's centroid, highest pressure {:.2} MPa under a base",
+            most(|r| r.peak_sinkage_mm),
+            most(|r| r.peak_pressure_mpa)
+        );
+    }
     for e in &m.events {
         let _ = writeln!(s, "event: {e}");
     }

@@ -60,6 +60,8 @@ pub struct Footprint {
     pub i_pitch_m4: f64,
     /// Second moment about the centroid along y (roll), I_x = ∫(y − ȳ)² dA [m⁴].
     pub i_roll_m4: f64,
+    /// The rectangle bounding it, x0, x1, y0, y1 [m].
+    pub extent_m: [f64; 4],
 }
 
 impl Footprint {
@@ -81,11 +83,20 @@ impl Footprint {
         let i = |lo: f64, hi: f64, c: f64, ar: f64| {
             ar * ((hi - lo).powi(2) / 12.0 + (0.5 * (lo + hi) - c).powi(2))
         };
+        let bound = |k: usize, f: fn(f64, f64) -> f64, start: f64| {
+            rects.iter().map(|r| r[k]).fold(start, f)
+        };
         Self {
             area_m2: a,
             centroid_m: [cx, cy],
             i_pitch_m4: rects.iter().map(|r| i(r[0], r[1], cx, area(r))).sum(),
             i_roll_m4: rects.iter().map(|r| i(r[2], r[3], cy, area(r))).sum(),
+            extent_m: [
+                bound(0, f64::min, f64::INFINITY),
+                bound(1, f64::max, f64::NEG_INFINITY),
+                bound(2, f64::min, f64::INFINITY),
+                bound(3, f64::max, f64::NEG_INFINITY),
+            ],
         }
     }
 
@@ -132,6 +143,31 @@ impl Sinkage {
     fn at_m(&self, c: [f64; 2], x: f64, y: f64) -> f64 {
         (self.centroid_m + self.pitch_rad * (x - c[0]) + self.roll_rad * (y - c[1])).max(0.0)
     }
+
+    /// The deepest sinkage over `footprint` (at a corner of its bounding rectangle) [m].
+    pub fn deepest_m(&self, footprint: &Footprint) -> f64 {
+        let [x0, x1, y0, y1] = footprint.extent_m;
+        [(x0, y0), (x0, y1), (x1, y0), (x1, y1)]
+            .iter()
+            .map(|(x, y)| self.at_m(footprint.centroid_m, *x, *y))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// What `metrics.json` records of one base on a soft floor (`soft_floor[]`), over the run.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SinkageRecord {
+    /// The support.
+    pub support: usize,
+    /// Sinkage at the footprint's centroid at the end [mm].
+    pub sinkage_mm: f64,
+    /// Pitch the floor gives the base at the end, toe down positive [mrad].
+    pub pitch_mrad: f64,
+    /// The deepest centroid sinkage [mm].
+    pub peak_sinkage_mm: f64,
+    /// The highest pressure k·s under the footprint (the toe pressure of a base loaded
+    /// towards its toe) [MPa].
+    pub peak_pressure_mpa: f64,
 }
 
 /// One base on the soft floor.
@@ -141,6 +177,8 @@ struct SoftBase {
     colliders: Vec<ColliderHandle>,
     footprint: Footprint,
     sinkage: Sinkage,
+    /// The deepest centroid sinkage and the deepest sinkage anywhere so far [m].
+    peak_m: [f64; 2],
 }
 
 /// The soft floor: its parameters, the floor's colliders and every base on it.
@@ -186,6 +224,7 @@ impl SoftFloor {
             colliders: handles.to_vec(),
             footprint,
             sinkage: Sinkage::default(),
+            peak_m: [0.0; 2],
         });
         Some(i)
     }
@@ -269,6 +308,23 @@ impl SoftFloor {
             s.roll_rad += gain * (target[2] - s.roll_rad);
             s.load_n = n;
             s.eccentricity_m = [mx / n, my / n];
+            let deepest = s.deepest_m(&fp);
+            base.peak_m = [
+                base.peak_m[0].max(s.centroid_m),
+                base.peak_m[1].max(deepest),
+            ];
+        }
+    }
+
+    /// Base `i`'s record, `support` its support.
+    pub fn record(&self, i: usize, support: usize) -> SinkageRecord {
+        let b = &self.bases[i];
+        SinkageRecord {
+            support,
+            sinkage_mm: b.sinkage.centroid_m * 1e3,
+            pitch_mrad: b.sinkage.pitch_rad * 1e3,
+            peak_sinkage_mm: b.peak_m[0] * 1e3,
+            peak_pressure_mpa: b.peak_m[1] * self.config.modulus_pa_per_m / 1e6,
         }
     }
 }

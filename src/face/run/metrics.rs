@@ -186,6 +186,9 @@ pub struct FaceMetrics {
     pub mean_base_travel_mm: f64,
     /// Events (phase timeouts, etc.).
     pub events: Vec<String>,
+    /// On a soft floor, each base's sinkage (absent on a rigid floor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub soft_floor: Option<Vec<crate::face::soft_floor::SinkageRecord>>,
 }
 
 /// One support as the observer sees it.
@@ -433,6 +436,11 @@ impl FaceSim {
                 travels.iter().sum::<f64>() / travels.len() as f64
             },
             events: self.events.clone(),
+            soft_floor: self
+                .face
+                .soft_floor
+                .as_ref()
+                .map(|f| (0..self.cfg.supports).map(|i| f.record(i, i)).collect()),
         }
     }
 }
