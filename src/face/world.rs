@@ -264,14 +264,27 @@ pub fn build(cfg: &FaceScenario, friction: &[f64]) -> Result<FaceWorld, TwinErro
         .map(|i| build_support(&mut world, cfg, &models, i, friction[i], step))
         .collect::<Result<Vec<_>, _>>()?;
     let drive_frames = chain_conveyor(&mut world, cfg, &supports, step);
-    let soft_floor = cfg.soft_floor.map(|config| {
-        let mut soft = SoftFloor::new(config, vec![floor]);
-        for s in &supports {
-            let handles = world.bodies[s.base].colliders().to_vec();
-            soft.add_base(&mut world.colliders, s.base, &handles);
+    let soft_floor = match cfg.soft_floor {
+        None => None,
+        Some(config) => {
+            let mut soft = SoftFloor::new(config, vec![floor]);
+            for s in &supports {
+                let handles = world.bodies[s.base].colliders().to_vec();
+                // base i is support i's
+                if soft
+                    .add_base(&mut world.colliders, s.base, &handles)
+                    .is_none()
+                {
+                    return Err(TwinError::invalid(
+                        &cfg.support_urdf,
+                        "link 'base'",
+                        "has no collision geometry to stand on a soft floor",
+                    ));
+                }
+            }
+            Some(soft)
         }
-        soft
-    });
+    };
     let roof = if slab_roof {
         supports
             .iter()
