@@ -41,9 +41,9 @@ use std::collections::HashMap;
 /// The floor's parameters (`[floor.soft]`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SoftFloorConfig {
-    /// Winkler modulus k: the pressure per metre of sinkage [Pa/m]. Mudstone and fireclay
-    /// floors: 30–300 MPa/m (2–4 MPa of toe pressure sinks them 7–130 mm); competent
-    /// sandstone: above 1 GPa/m.
+    /// Winkler modulus k: the pressure per metre of sinkage [Pa/m]. 30–300 MPa/m is a
+    /// mudstone or fireclay floor that 2–4 MPa of toe pressure sinks 7–130 mm; a competent
+    /// sandstone floor is above 1 GPa/m.
     pub modulus_pa_per_m: f64,
     /// Time constant τ of the sinkage's response to the pressure [s].
     pub time_constant_s: f64,
