@@ -26,6 +26,8 @@ pub mod hydraulics;
 pub mod load;
 pub mod math;
 pub mod metrics;
+#[cfg(feature = "opcua")]
+pub mod opcua;
 pub mod output;
 pub mod paper;
 pub mod recording_log;

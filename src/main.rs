@@ -62,7 +62,15 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Run(args)) => run_command(args),
-        None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None), None),
+        None => run_scenario(
+            None,
+            PathBuf::from("out/run"),
+            None,
+            None,
+            Some(None),
+            None,
+            &app::run::FaceRunOptions::default(),
+        ),
         Some(Command::Compare {
             scenario,
             out,
@@ -126,9 +134,27 @@ fn run_command(args: RunArgs) -> Result<()> {
         eprintln!("wrote {}", args.out.display());
         return Ok(());
     }
-    // A face run opens the window when a display is present, unless told to run headless or
-    // asked for a rerun log (which the headless run writes).
-    let window = (!args.headless && log.is_none()).then_some(args.script);
+    let options = app::run::FaceRunOptions {
+        pace: args.pace,
+        #[cfg(feature = "opcua")]
+        opcua: args.opcua.settings()?,
+    };
+    #[cfg(feature = "opcua")]
+    let served = options.opcua.is_some();
+    #[cfg(feature = "opcua")]
+    if let Some(s) = &options.opcua {
+        let security = if s.requires_security() {
+            "Basic256Sha256, user names and passwords"
+        } else {
+            "security None on loopback"
+        };
+        eprintln!("OPC UA endpoint {} ({security})", s.url);
+    }
+    #[cfg(not(feature = "opcua"))]
+    let served = false;
+    // A face run opens the window when a display is present, unless told to run headless,
+    // asked for a rerun log (which the headless run writes) or served over OPC UA.
+    let window = (!args.headless && log.is_none() && !served).then_some(args.script);
     run_scenario(
         args.scenario,
         args.out,
@@ -136,6 +162,7 @@ fn run_command(args: RunArgs) -> Result<()> {
         log,
         window,
         args.calibration,
+        &options,
     )
 }
 
@@ -147,6 +174,7 @@ fn run_scenario(
     log: Option<LogTarget>,
     window: Option<Option<PathBuf>>,
     calibration: Option<PathBuf>,
+    options: &app::run::FaceRunOptions,
 ) -> Result<()> {
     let scenario = scenario.unwrap_or_else(app::default_face_scenario);
     let face = app::run::is_face_scenario(&scenario);
@@ -169,7 +197,7 @@ fn run_scenario(
         }
     }
     let log = app::run::headless_log(face, &out, log);
-    let outcome = app::run::run_any(&scenario, &out, controller, log.as_ref())
+    let outcome = app::run::run_any(&scenario, &out, controller, log.as_ref(), options)
         .with_context(|| format!("running {}", scenario.display()))?;
     if let Some(target) = &log {
         eprintln!("logged the run to {}", target.describe());
@@ -305,6 +333,8 @@ fn view(args: &ViewArgs) -> Result<()> {
         size: args.size,
         camera: args.camera,
         max_msaa_samples: args.msaa,
+        #[cfg(feature = "opcua")]
+        opcua: args.opcua.settings()?,
     };
     match app::view::view(&opts)? {
         Viewer::Closed(outcome) => {

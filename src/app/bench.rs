@@ -194,7 +194,7 @@ pub fn bench_face_cycle(opts: &BenchFaceCycleOptions) -> Result<FaceCycleReport,
     let rrd = opts.out.join("run.rrd");
     let log = opts.log.then(|| LogTarget::File(rrd.clone()));
     let t0 = Instant::now();
-    super::run::run_built_face(&mut sim, &opts.out, log.as_ref())?;
+    super::run::run_built_face(&mut sim, &opts.out, log.as_ref(), &mut [])?;
     let wall_s = t0.elapsed().as_secs_f64();
     let m = sim.metrics();
     let last = m.cycles.last();

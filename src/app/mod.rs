@@ -50,6 +50,10 @@ pub enum AppError {
     /// A calibration could not be read or applied.
     #[error(transparent)]
     Calibration(#[from] crate::calibrate::CalibrateError),
+    /// The OPC UA server could not start.
+    #[cfg(feature = "opcua")]
+    #[error(transparent)]
+    OpcUa(#[from] crate::opcua::OpcUaError),
     /// A backend stopped a run (its results up to there are written).
     #[error("{0}")]
     Stopped(String),

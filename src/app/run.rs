@@ -4,7 +4,7 @@
 
 use super::{scenarios_dir, AppError, RERUN_APP_ID};
 use crate::face::rerun_log::RerunObserver;
-use crate::face::{run_face, CsvObserver, FaceMetrics, FaceScenario, FaceSim};
+use crate::face::{run_face, CsvObserver, FaceMetrics, FaceObserver, FaceScenario, FaceSim, Pacer};
 use crate::metrics::{self, RunMetrics};
 use crate::output::{self, OutputError};
 use crate::paper::{self, CaseResult};
@@ -29,16 +29,18 @@ pub fn is_face_scenario(path: &Path) -> bool {
         .is_some_and(|t| t.contains_key("supports"))
 }
 
-/// `facetwin run`: a face scenario through the twin, anything else on the standalone plant.
+/// `facetwin run`: a face scenario through the twin (paced and served as `options` say),
+/// anything else on the standalone plant.
 pub fn run_any(
     scenario: &Path,
     out: &Path,
     controller: Option<ControllerKind>,
     log: Option<&LogTarget>,
+    options: &FaceRunOptions,
 ) -> Result<RunOutcome, AppError> {
     if is_face_scenario(scenario) {
-        Ok(RunOutcome::Face(Box::new(run_face_scenario(
-            scenario, out, controller, log,
+        Ok(RunOutcome::Face(Box::new(run_face_scenario_with(
+            scenario, out, controller, log, options,
         )?)))
     } else {
         Ok(RunOutcome::Cylinders(run_scenario(
@@ -56,27 +58,65 @@ pub fn run_face_scenario(
     controller: Option<ControllerKind>,
     log: Option<&LogTarget>,
 ) -> Result<FaceMetrics, AppError> {
+    run_face_scenario_with(scenario, out, controller, log, &FaceRunOptions::default())
+}
+
+/// How a headless face run runs, beyond its scenario and outputs.
+#[derive(Debug, Clone, Default)]
+pub struct FaceRunOptions {
+    /// Hold the run to this many simulated seconds per wall second (see [`Pacer`]).
+    pub pace: Option<f64>,
+    /// Serve the running face over OPC UA (see [`crate::opcua`]).
+    #[cfg(feature = "opcua")]
+    pub opcua: Option<crate::opcua::OpcUaSettings>,
+}
+
+/// [`run_face_scenario`], paced and served as `options` say.
+pub fn run_face_scenario_with(
+    scenario: &Path,
+    out: &Path,
+    controller: Option<ControllerKind>,
+    log: Option<&LogTarget>,
+    options: &FaceRunOptions,
+) -> Result<FaceMetrics, AppError> {
     let mut sim = FaceSim::new(load_face(scenario, controller)?)?;
-    run_built_face(&mut sim, out, log)?;
+    let mut pacer = options.pace.map(Pacer::new);
+    let mut extra: Vec<&mut dyn FaceObserver> = Vec::new();
+    if let Some(p) = pacer.as_mut() {
+        extra.push(p);
+    }
+    #[cfg(feature = "opcua")]
+    let mut server = match &options.opcua {
+        Some(settings) => Some(crate::opcua::OpcUaServer::start(settings, &sim)?),
+        None => None,
+    };
+    #[cfg(feature = "opcua")]
+    if let Some(s) = server.as_mut() {
+        extra.push(s);
+    }
+    run_built_face(&mut sim, out, log, &mut extra)?;
     Ok(sim.metrics())
 }
 
 /// Run a built face to its end into `DIR` (the CSVs and `metrics.json`) and `log`, as
-/// [`run_face_scenario`] does.
+/// [`run_face_scenario`] does, with the `extra` observers after those.
 pub(super) fn run_built_face(
     sim: &mut FaceSim,
     out: &Path,
     log: Option<&LogTarget>,
+    extra: &mut [&mut dyn FaceObserver],
 ) -> Result<(), AppError> {
     let mut csv = CsvObserver::new(out)?;
     let logger = open_logger(log)?;
-    match logger {
-        Some(logger) => {
-            let mut rrd = RerunObserver::new(logger);
-            run_face(sim, &mut [&mut csv, &mut rrd])?;
-        }
-        None => run_face(sim, &mut [&mut csv])?,
+    let mut rrd = logger.map(RerunObserver::new);
+    let mut observers: Vec<&mut dyn FaceObserver> = vec![&mut csv];
+    if let Some(r) = rrd.as_mut() {
+        observers.push(r);
     }
+    for o in extra.iter_mut() {
+        observers.push(&mut **o);
+    }
+    run_face(sim, &mut observers)?;
     Ok(())
 }
 

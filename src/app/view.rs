@@ -44,6 +44,28 @@ pub fn face_source(path: &Path, controller: Option<ControllerKind>) -> Result<Fa
     face_scene(cfg)
 }
 
+/// The twin of the face scenario at `path`, served over OPC UA as `settings` say while the
+/// window shows it.
+#[cfg(feature = "opcua")]
+fn served_face(path: &Path, settings: &crate::opcua::OpcUaSettings) -> Result<FaceView, AppError> {
+    let cfg = super::run::load_face(path, None).map_err(|e| AppError::Loading {
+        path: path.to_path_buf(),
+        source: Box::new(e),
+    })?;
+    let camera = face_camera(&cfg);
+    let title = format!("facetwin — {} (OPC UA {})", cfg.name, settings.url);
+    let sim = FaceSim::new(cfg).map_err(|source| AppError::Building {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let server = crate::opcua::OpcUaServer::start(settings, &sim)?;
+    Ok(FaceView {
+        source: Box::new(FaceScene::new(sim).with_observer(Box::new(server))),
+        camera,
+        title,
+    })
+}
+
 /// The twin of `scenario`, or without one a synthetic face of `demo_supports` supports.
 pub fn scene_source(scenario: Option<&Path>, demo_supports: usize) -> Result<FaceView, AppError> {
     match scenario {
@@ -110,12 +132,27 @@ pub struct ViewOptions<'a> {
     pub camera: Option<CameraSpec>,
     /// At most this many MSAA samples.
     pub max_msaa_samples: Option<u32>,
+    /// Serve the face over OPC UA while the window is open (a face scenario only).
+    #[cfg(feature = "opcua")]
+    pub opcua: Option<crate::opcua::OpcUaSettings>,
 }
 
 /// `facetwin view`: the face in the interactive viewer until the window closes. Without a
 /// display it returns [`Viewer::NoDisplay`]; the caller then draws a [`snapshot`] instead.
 pub fn view(opts: &ViewOptions) -> Result<Viewer, AppError> {
     let script = read_script(opts.script)?;
+    #[cfg(feature = "opcua")]
+    let face = match (&opts.opcua, opts.scenario) {
+        (Some(settings), Some(path)) => served_face(path, settings)?,
+        (Some(settings), None) => {
+            return Err(AppError::Stopped(format!(
+                "--opcua {} serves a face scenario: name one (the demo face has no twin)",
+                settings.url
+            )))
+        }
+        (None, _) => scene_source(opts.scenario, opts.demo_supports)?,
+    };
+    #[cfg(not(feature = "opcua"))]
     let face = scene_source(opts.scenario, opts.demo_supports)?;
     let window = WindowOptions {
         size: opts.size,

@@ -11,9 +11,12 @@ use facetwin::scenario::ControllerKind;
 use facetwin::study::Shard;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+#[cfg(feature = "opcua")]
+use values::parse_rate_hz;
 use values::{
-    parse_cpus, parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_run_s,
-    parse_segment_s, parse_shard, parse_shards, parse_size, parse_supports, parse_time_s,
+    parse_cpus, parse_frames, parse_jobs, parse_latency_ms, parse_msaa, parse_noise_m, parse_pace,
+    parse_run_s, parse_segment_s, parse_shard, parse_shards, parse_size, parse_supports,
+    parse_time_s,
 };
 
 #[derive(Parser)]
@@ -163,6 +166,57 @@ pub(crate) struct RunArgs {
     /// Overlay this calibration (from `facetwin calibrate`) on a cylinder scenario.
     #[arg(long, value_name = "FILE")]
     pub(crate) calibration: Option<PathBuf>,
+    /// Hold a face run to this many simulated seconds per wall-clock second (1: real time),
+    /// so that a client can follow it.
+    #[arg(long, value_name = "FACTOR", value_parser = parse_pace)]
+    pub(crate) pace: Option<f64>,
+    #[cfg(feature = "opcua")]
+    #[command(flatten)]
+    pub(crate) opcua: OpcUaArgs,
+}
+
+/// Serving a face run over OPC UA (built with the `opcua` feature).
+#[cfg(feature = "opcua")]
+#[derive(Args, Clone)]
+pub(crate) struct OpcUaArgs {
+    /// Serve the running face over OPC UA on the Mining companion specifications at this
+    /// endpoint (default opc.tcp://127.0.0.1:4840). A face run with it runs headless.
+    #[arg(long, value_name = "URL", num_args = 0..=1,
+          default_missing_value = facetwin::opcua::settings::DEFAULT_ENDPOINT)]
+    pub(crate) opcua: Option<String>,
+    /// Snapshots the server publishes per second of simulated time.
+    #[arg(long, value_name = "HZ", default_value_t = 10.0, value_parser = parse_rate_hz)]
+    pub(crate) opcua_rate_hz: f64,
+    /// Require Basic256Sha256 and user names even on loopback (always required elsewhere).
+    #[arg(long)]
+    pub(crate) opcua_secure: bool,
+    /// The users of a secured server: one `name:password` a line.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) opcua_users: Option<PathBuf>,
+    /// The server's PKI folder: its certificate (made on first start) and the trusted
+    /// clients' (default $XDG_DATA_HOME/facetwin/opcua-pki or ~/.local/share/facetwin/opcua-pki).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) opcua_pki: Option<PathBuf>,
+}
+
+#[cfg(feature = "opcua")]
+impl OpcUaArgs {
+    /// The server's settings, `None` without `--opcua`.
+    pub(crate) fn settings(
+        &self,
+    ) -> Result<Option<facetwin::opcua::OpcUaSettings>, facetwin::opcua::OpcUaError> {
+        let Some(url) = &self.opcua else {
+            return Ok(None);
+        };
+        let mut s = facetwin::opcua::OpcUaSettings::new(url)?;
+        s.rate_hz = self.opcua_rate_hz;
+        s.secure = self.opcua_secure;
+        s.users_file.clone_from(&self.opcua_users);
+        if let Some(p) = &self.opcua_pki {
+            s.pki_dir.clone_from(p);
+        }
+        Ok(Some(s))
+    }
 }
 
 #[derive(Args)]
@@ -296,6 +350,9 @@ pub(crate) struct ViewArgs {
     /// Where the headless fallback writes its picture.
     #[arg(long, default_value = "out/view.png")]
     pub(crate) headless_out: PathBuf,
+    #[cfg(feature = "opcua")]
+    #[command(flatten)]
+    pub(crate) opcua: OpcUaArgs,
     /// At most this many MSAA samples, 1 to 16 (default: 4 where supported).
     #[arg(long, value_parser = parse_msaa)]
     pub(crate) msaa: Option<u32>,

@@ -67,6 +67,17 @@ pub(crate) fn parse_run_s(s: &str) -> Result<f64, String> {
     number_in(s, 0.0, true, MAX_DURATION_S, "s")
 }
 
+/// A pace [simulated s per wall s], above 0 to 1000.
+pub(crate) fn parse_pace(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, true, 1000.0, "")
+}
+
+/// A publication rate [Hz of simulated time], above 0 to 1000.
+#[cfg(feature = "opcua")]
+pub(crate) fn parse_rate_hz(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, true, 1000.0, "Hz")
+}
+
 /// A calibration segment length [s], 0.05 to 60.
 pub(crate) fn parse_segment_s(s: &str) -> Result<f64, String> {
     number_in(s, 0.05, false, 60.0, "s")

@@ -7,6 +7,7 @@ pub mod config;
 pub mod cycle;
 pub mod floor;
 pub mod output;
+pub mod pace;
 pub mod report;
 pub mod rerun_log;
 pub mod roof;
@@ -18,5 +19,6 @@ pub mod straightness;
 pub mod world;
 
 pub use config::FaceScenario;
-pub use output::{run_face, CsvObserver, FaceObserver, FaceRunError};
+pub use output::{run_face, CsvObserver, FaceInput, FaceObserver, FaceRunError};
+pub use pace::Pacer;
 pub use run::{CycleMetrics, FaceMetrics, FaceSim};

@@ -82,6 +82,36 @@ pub trait FaceObserver {
     }
     /// Once, after the last step (also after an error, with what was reached).
     fn finish(&mut self, sim: &FaceSim) -> Result<(), OutputError>;
+    /// The observer's input port: what it hands the face after each physics step (after
+    /// [`Self::step`]), taken until it returns `None`; nothing by default.
+    fn input(&mut self) -> Option<FaceInput> {
+        None
+    }
+}
+
+/// What an observer hands back to the running face (see [`FaceObserver::input`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum FaceInput {
+    /// An outside alignment system's offsets (see [`FaceSim::set_alignment_offsets`]).
+    AlignmentOffsets {
+        /// Its CurrentSequenceNumber.
+        sequence_number: u16,
+        /// (support index, offset [m] from the face line, > 0 towards the coal).
+        offsets: Vec<(usize, f64)>,
+    },
+}
+
+impl FaceSim {
+    /// Take an observer's input.
+    pub fn apply_input(&mut self, input: FaceInput) {
+        match input {
+            FaceInput::AlignmentOffsets {
+                sequence_number,
+                offsets,
+            } => self.set_alignment_offsets(sequence_number, &offsets),
+        }
+    }
 }
 
 /// CSV files in a folder; rows at the start, every `log_every_steps` and at the end.
@@ -249,6 +279,11 @@ pub fn run_face(
         result = each_observer(sim, observers, |o, sim| o.step(sim));
         if result.is_err() {
             break;
+        }
+        for o in observers.iter_mut() {
+            while let Some(input) = o.input() {
+                sim.apply_input(input);
+            }
         }
         if sim.steps() % every == 0 {
             if !sim.all_finite() {

@@ -22,6 +22,9 @@ pub struct FaceScene {
     shearer: usize,
     drum: usize,
     scene: RenderScene,
+    /// Observers of the running face beside the window (an OPC UA server), each started at
+    /// the first step: their `step` after every physics step, their inputs taken after it.
+    observers: Vec<(Box<dyn crate::face::FaceObserver>, bool)>,
 }
 
 /// The coal's colour (RGBA, 0–1): dark blue-grey, lighter than the background.
@@ -137,6 +140,7 @@ impl FaceScene {
                 ground_extent_m: 0.0,
                 ..Default::default()
             },
+            observers: Vec::new(),
         };
         me.rebuild();
         me
@@ -145,6 +149,34 @@ impl FaceScene {
     /// The face.
     pub fn sim(&self) -> &FaceSim {
         &self.sim
+    }
+
+    /// Add an observer of the running face (e.g. an OPC UA server): started before the first
+    /// step the window makes, stepped after each physics step, its inputs taken after that.
+    /// A failing observer is logged and left out from then on.
+    pub fn with_observer(mut self, observer: Box<dyn crate::face::FaceObserver>) -> Self {
+        self.observers.push((observer, false));
+        self
+    }
+
+    fn observe(&mut self) {
+        let sim = &mut self.sim;
+        self.observers.retain_mut(|(o, started)| {
+            let result = if *started {
+                o.step(sim)
+            } else {
+                *started = true;
+                o.start(sim).and_then(|()| o.step(sim))
+            };
+            if let Err(e) = result {
+                tracing::error!("an observer of the face stopped: {e}");
+                return false;
+            }
+            while let Some(input) = o.input() {
+                sim.apply_input(input);
+            }
+            true
+        });
     }
 
     fn rebuild(&mut self) {
@@ -277,6 +309,7 @@ impl SceneSource for FaceScene {
                 break;
             }
             self.sim.step();
+            self.observe();
         }
     }
 

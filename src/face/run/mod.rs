@@ -133,6 +133,8 @@ pub struct FaceSim {
     drivers: Vec<RamDriver>,
     /// (base x, pan x) of every support as the face was built: the alignment's line [m].
     alignment_home: Vec<(f64, f64)>,
+    /// An outside alignment system's offsets from that line.
+    offsets: alignment::AlignmentOffsets,
     /// The alignment survey's noise.
     survey_rng: StdRng,
     /// How the roof comes down.
@@ -236,6 +238,7 @@ impl FaceSim {
             disturbance: draw_disturbance(&cfg),
             drivers: vec![RamDriver::Face; n],
             alignment_home,
+            offsets: alignment::AlignmentOffsets::new(n),
             survey_rng: StdRng::seed_from_u64(cfg.seed ^ 0xA11C_0FACE),
             roof: crate::face::roof::RoofMotion::new(
                 cfg.roof_convergence_m_s,

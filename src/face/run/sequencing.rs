@@ -214,7 +214,7 @@ impl FaceSim {
                 let to_line = self.alignment_target(i).0 - base_x;
                 (to_line - self.cfg.alignment.approach_short_m).max(0.0)
             } else {
-                self.cfg.advance.step_m
+                self.cfg.advance.step_m + self.offsets.change_m[i]
             };
             let dur = self.cfg.advance.pull_duration_s;
             self.start_pull(i, -step, dur, t_s);
@@ -335,6 +335,7 @@ impl FaceSim {
                     let legs = self.leg_states(i);
                     self.cycles[i].legs_at_lowering_m = [legs[0].q_m, legs[1].q_m];
                     self.cycles[i].enter(Phase::Lowering, t_s);
+                    self.take_offset(i);
                     // the advance starts with the lowering: a pre-loaded ram may already move
                     // the base while the legs come down
                     let base = &self.face.world.bodies[self.face.supports[i].base];
@@ -374,7 +375,10 @@ impl FaceSim {
                     let (_, pan_x) = self.survey(i);
                     (q, self.alignment_target(i).1 - pan_x)
                 } else {
-                    (self.cycles[i].pulled_stroke_m, adv.step_m)
+                    (
+                        self.cycles[i].pulled_stroke_m,
+                        adv.step_m + self.offsets.change_m[i],
+                    )
                 };
                 self.cycles[i].corrections = 0;
                 self.cycles[i].push_from_m = from_m;
