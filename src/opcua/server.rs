@@ -360,3 +360,46 @@ async fn publish(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn offsets(items: &[(u16, f64)]) -> Option<Variant> {
+        let eo: Vec<ExtensionObject> = items
+            .iter()
+            .map(|&(shield_number, shield_offset)| {
+                ExtensionObject::from_message(LongwallShieldOffsetDataType {
+                    shield_number,
+                    shield_offset,
+                })
+            })
+            .collect();
+        Some(Variant::from(eo))
+    }
+
+    #[test]
+    fn written_offsets_are_kept_only_for_known_shields_once_each_within_half_a_metre() {
+        let kept = offsets_of(offsets(&[(1, 0.04), (6, -0.5)]), 6).expect("good");
+        assert_eq!(kept.len(), 2);
+        assert_eq!((kept[1].shield_number, kept[1].shield_offset), (6, -0.5));
+        assert!(offsets_of(offsets(&[]), 6).expect("none").is_empty());
+        for bad in [
+            vec![(0, 0.01)],
+            vec![(7, 0.01)],
+            vec![(2, 0.01), (2, 0.02)],
+            vec![(3, 0.51)],
+            vec![(3, f64::NAN)],
+        ] {
+            assert_eq!(
+                offsets_of(offsets(&bad), 6).map(|_| ()),
+                Err(StatusCode::BadOutOfRange),
+                "{bad:?}"
+            );
+        }
+        assert_eq!(
+            offsets_of(Some(Variant::from(1.0f64)), 6).map(|_| ()),
+            Err(StatusCode::BadTypeMismatch)
+        );
+    }
+}
