@@ -112,6 +112,15 @@ fn run_command(args: RunArgs) -> Result<()> {
         .or(args.connect.map(LogTarget::Connect));
     let controller = args.controller.map(Into::into);
     if let Some(face) = args.twin {
+        anyhow::ensure!(
+            args.pace.is_none(),
+            "--pace holds a face run to the clock, not a --twin run"
+        );
+        #[cfg(feature = "opcua")]
+        anyhow::ensure!(
+            args.opcua.opcua.is_none(),
+            "--opcua serves a face run, not a --twin run"
+        );
         let scenario = args.scenario.context("--twin needs a cylinder scenario")?;
         let face = face.unwrap_or_else(app::default_face_scenario);
         let m = app::run::run_scenario_on_twin(
@@ -178,6 +187,17 @@ fn run_scenario(
 ) -> Result<()> {
     let scenario = scenario.unwrap_or_else(app::default_face_scenario);
     let face = app::run::is_face_scenario(&scenario);
+    anyhow::ensure!(
+        face || options.pace.is_none(),
+        "--pace holds a face run to the clock; {} is a cylinder scenario",
+        scenario.display()
+    );
+    #[cfg(feature = "opcua")]
+    anyhow::ensure!(
+        face || options.opcua.is_none(),
+        "--opcua serves a face run; {} is a cylinder scenario",
+        scenario.display()
+    );
     if let Some(c) = calibration {
         anyhow::ensure!(
             !face,
