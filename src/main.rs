@@ -62,7 +62,15 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Run(args)) => run_command(args),
-        None => run_scenario(None, PathBuf::from("out/run"), None, None, Some(None), None),
+        None => run_scenario(
+            None,
+            PathBuf::from("out/run"),
+            None,
+            None,
+            Some(None),
+            None,
+            &app::run::FaceRunOptions::default(),
+        ),
         Some(Command::Compare {
             scenario,
             out,
@@ -104,6 +112,15 @@ fn run_command(args: RunArgs) -> Result<()> {
         .or(args.connect.map(LogTarget::Connect));
     let controller = args.controller.map(Into::into);
     if let Some(face) = args.twin {
+        anyhow::ensure!(
+            args.pace.is_none(),
+            "--pace holds a face run to the clock, not a --twin run"
+        );
+        #[cfg(feature = "opcua")]
+        anyhow::ensure!(
+            args.opcua.opcua.is_none(),
+            "--opcua serves a face run, not a --twin run"
+        );
         let scenario = args.scenario.context("--twin needs a cylinder scenario")?;
         let face = face.unwrap_or_else(app::default_face_scenario);
         let m = app::run::run_scenario_on_twin(
@@ -126,9 +143,27 @@ fn run_command(args: RunArgs) -> Result<()> {
         eprintln!("wrote {}", args.out.display());
         return Ok(());
     }
-    // A face run opens the window when a display is present, unless told to run headless or
-    // asked for a rerun log (which the headless run writes).
-    let window = (!args.headless && log.is_none()).then_some(args.script);
+    let options = app::run::FaceRunOptions {
+        pace: args.pace,
+        #[cfg(feature = "opcua")]
+        opcua: args.opcua.settings()?,
+    };
+    #[cfg(feature = "opcua")]
+    let served = options.opcua.is_some();
+    #[cfg(feature = "opcua")]
+    if let Some(s) = &options.opcua {
+        let security = if s.requires_security() {
+            "Basic256Sha256, user names and passwords"
+        } else {
+            "security None on loopback"
+        };
+        eprintln!("OPC UA endpoint {} ({security})", s.url);
+    }
+    #[cfg(not(feature = "opcua"))]
+    let served = false;
+    // A face run opens the window when a display is present, unless told to run headless,
+    // asked for a rerun log (which the headless run writes) or served over OPC UA.
+    let window = (!args.headless && log.is_none() && !served).then_some(args.script);
     run_scenario(
         args.scenario,
         args.out,
@@ -136,6 +171,7 @@ fn run_command(args: RunArgs) -> Result<()> {
         log,
         window,
         args.calibration,
+        &options,
     )
 }
 
@@ -147,9 +183,21 @@ fn run_scenario(
     log: Option<LogTarget>,
     window: Option<Option<PathBuf>>,
     calibration: Option<PathBuf>,
+    options: &app::run::FaceRunOptions,
 ) -> Result<()> {
     let scenario = scenario.unwrap_or_else(app::default_face_scenario);
     let face = app::run::is_face_scenario(&scenario);
+    anyhow::ensure!(
+        face || options.pace.is_none(),
+        "--pace holds a face run to the clock; {} is a cylinder scenario",
+        scenario.display()
+    );
+    #[cfg(feature = "opcua")]
+    anyhow::ensure!(
+        face || options.opcua.is_none(),
+        "--opcua serves a face run; {} is a cylinder scenario",
+        scenario.display()
+    );
     if let Some(c) = calibration {
         anyhow::ensure!(
             !face,
@@ -169,7 +217,7 @@ fn run_scenario(
         }
     }
     let log = app::run::headless_log(face, &out, log);
-    let outcome = app::run::run_any(&scenario, &out, controller, log.as_ref())
+    let outcome = app::run::run_any(&scenario, &out, controller, log.as_ref(), options)
         .with_context(|| format!("running {}", scenario.display()))?;
     if let Some(target) = &log {
         eprintln!("logged the run to {}", target.describe());
@@ -305,6 +353,8 @@ fn view(args: &ViewArgs) -> Result<()> {
         size: args.size,
         camera: args.camera,
         max_msaa_samples: args.msaa,
+        #[cfg(feature = "opcua")]
+        opcua: args.opcua.settings()?,
     };
     match app::view::view(&opts)? {
         Viewer::Closed(outcome) => {
