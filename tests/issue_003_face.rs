@@ -75,14 +75,14 @@ fn resting_supports_do_not_drift() {
 /// pre-load, whose pull then shows the conveyor's give in full.
 fn single_pull(aligned: bool) -> (f64, FaceSim, Vec<(f64, f64)>, f64) {
     let preload = if aligned {
-        "preload_fraction = 0.8"
+        "preload_fraction = 0.65"
     } else {
         "preload_fraction = 0.0"
     };
     let cfg = face(
         5,
         &[
-            ("preload_fraction = 0.8", preload),
+            ("preload_fraction = 0.65", preload),
             ("group_size = 2", "group_size = 1"),
             (
                 "cycles = 1",
@@ -154,10 +154,10 @@ fn a_set_support_holds_while_its_neighbour_pulls_and_the_puller_advances_one_ste
 /// One full cycle of a 6-support face with uniform friction and no sensor noise, face
 /// alignment on or off.
 fn uniform_cycle(aligned: bool) -> (FaceSim, facetwin::face::CycleMetrics) {
-    uniform_cycle_with(aligned, 0.8)
+    uniform_cycle_with(aligned, 0.65)
 }
 
-/// The uniform 6-support face with `preload_fraction` (the shipped face's is 0.8).
+/// The uniform 6-support face with `preload_fraction` (the shipped face's is 0.65).
 fn uniform_cycle_with(aligned: bool, preload: f64) -> (FaceSim, facetwin::face::CycleMetrics) {
     let preload = format!("preload_fraction = {preload:?}");
     let cfg = face(
@@ -167,7 +167,7 @@ fn uniform_cycle_with(aligned: bool, preload: f64) -> (FaceSim, facetwin::face::
             ("noise = \"uniform\"", "noise = \"none\""),
             alignment(aligned),
             ("survey_noise_m = 0.2e-3", "survey_noise_m = 0.0"),
-            ("preload_fraction = 0.8", &preload),
+            ("preload_fraction = 0.65", &preload),
         ],
     );
     let mut sim = FaceSim::new(cfg).expect("face builds");
