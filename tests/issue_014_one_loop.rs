@@ -2,7 +2,8 @@
 //! readings, gives the same command sequence whether the loop drives the standalone plant or
 //! a lowered support's ram on the rapier twin.
 //!
-//! Each run's measured positions are replayed to a fresh set of the scenario's controllers
+//! Each run's measured positions and chamber pressures (the ROC's pressure feedback reads them)
+//! are replayed to a fresh set of the scenario's controllers
 //! through the same loop on a backend that only plays back readings; the commands must agree
 //! bit for bit at every sample, and the twin's and the plant's commands must differ (the two
 //! plants answer differently), so the agreement is not that of two idle loops.
@@ -11,6 +12,7 @@ use facetwin::backend::{
     Backend, BackendError, PlantBackend, Readings, SimulatedClock, TwinBackend,
 };
 use facetwin::face::FaceScenario;
+use facetwin::hydraulics::ChamberPressures;
 use facetwin::scenario::{ControllerKind, Scenario};
 use facetwin::sim::{self, LoopSettings, NoSink, Recording};
 use std::path::{Path, PathBuf};
@@ -19,9 +21,11 @@ fn asset(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// Plays back the measured positions of a recording, one sample per period.
+/// Plays back the measured positions and pressures of a recording, one sample per period.
 struct Replay {
     measured_m: Vec<Vec<f64>>,
+    /// Per cylinder, per sample: the recorded (P1, P2) [Pa], NaN where none were read.
+    pressures_pa: Vec<Vec<(f64, f64)>>,
     period_s: f64,
     written_v: Vec<f64>,
 }
@@ -30,9 +34,21 @@ impl Replay {
     fn of(rec: &Recording, period_s: f64) -> Self {
         let measured_m: Vec<Vec<f64>> =
             rec.cylinders.iter().map(|c| c.measured_m.clone()).collect();
+        let pressures_pa = rec
+            .cylinders
+            .iter()
+            .map(|c| {
+                c.cap_pressure_pa
+                    .iter()
+                    .zip(&c.rod_pressure_pa)
+                    .map(|(&p1, &p2)| (p1, p2))
+                    .collect()
+            })
+            .collect();
         Self {
             written_v: vec![0.0; measured_m.len()],
             measured_m,
+            pressures_pa,
             period_s,
         }
     }
@@ -56,6 +72,9 @@ impl Backend for Replay {
         readings.t_s = t_s;
         for (i, m) in self.measured_m.iter().enumerate() {
             readings.positions_m[i] = m[k];
+            let (cap_pa, rod_pa) = self.pressures_pa[i][k];
+            readings.pressures[i] = (cap_pa.is_finite() && rod_pa.is_finite())
+                .then_some(ChamberPressures { cap_pa, rod_pa });
         }
         Ok(())
     }
