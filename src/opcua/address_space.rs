@@ -386,6 +386,28 @@ impl Builder<'_> {
 
     /// The MiningEquipmentIdentification add-in of `parent` (Mining General), describing the
     /// twin as `model`.
+    /// A Mining machine instance `id` of type `type_id` under the face (organised), with its
+    /// MiningEquipmentIdentification (`model`) and its ParameterSet: the instance and the set.
+    fn machine(
+        &mut self,
+        id: &str,
+        face: &NodeId,
+        type_id: NodeId,
+        model: &str,
+    ) -> (NodeId, NodeId) {
+        let name = id.rsplit('.').next().unwrap_or(id);
+        let node = self.object(
+            id,
+            QualifiedName::new(self.ns.facetwin, name),
+            face,
+            ReferenceTypeId::Organizes,
+            type_id,
+        );
+        self.identification(id, &node, model);
+        let params = self.parameter_set(id, &node);
+        (node, params)
+    }
+
     fn identification(&mut self, parent_id: &str, parent: &NodeId, model: &str) {
         let id = format!("{parent_id}.MiningEquipmentIdentification");
         let node = self.object(
@@ -477,15 +499,12 @@ fn add_roof_supports(
 ) -> (NodeId, NodeId, ShieldIds) {
     let ns = b.ns;
     let id = "Face.RoofSupportSystem";
-    let rss = b.object(
+    let (rss, params) = b.machine(
         id,
-        QualifiedName::new(ns.facetwin, "RoofSupportSystem"),
         face,
-        ReferenceTypeId::Organizes,
         NodeId::new(ns.rss, 1002u32),
+        "facetwin roof support system twin",
     );
-    b.identification(id, &rss, "facetwin roof support system twin");
-    let params = b.parameter_set(id, &rss);
     let state = |b: &mut Builder, name: &str| {
         b.variable(
             &format!("{id}.ParameterSet.{name}"),
@@ -557,15 +576,12 @@ fn add_roof_supports(
 fn add_face_alignment(b: &mut Builder, face: &NodeId) -> (NodeId, NodeId) {
     let ns = b.ns;
     let id = "Face.FaceAlignmentSystem";
-    let fas = b.object(
+    let (_, params) = b.machine(
         id,
-        QualifiedName::new(ns.facetwin, "FaceAlignmentSystem"),
         face,
-        ReferenceTypeId::Organizes,
         NodeId::new(ns.fas, 1002u32),
+        "facetwin face alignment stand-in",
     );
-    b.identification(id, &fas, "facetwin face alignment stand-in");
-    let params = b.parameter_set(id, &fas);
     let rw = AccessLevel::CURRENT_READ | AccessLevel::CURRENT_WRITE;
     let seq = b.id(&format!("{id}.ParameterSet.CurrentSequenceNumber"));
     VariableBuilder::new(
@@ -603,15 +619,12 @@ fn add_face_alignment(b: &mut Builder, face: &NodeId) -> (NodeId, NodeId) {
 fn add_shearer(b: &mut Builder, face: &NodeId, layout: FaceLayout) -> (NodeId, NodeId) {
     let ns = b.ns;
     let id = "Face.ShearerLoader";
-    let sl = b.object(
+    let (_, params) = b.machine(
         id,
-        QualifiedName::new(ns.facetwin, "ShearerLoader"),
         face,
-        ReferenceTypeId::Organizes,
         NodeId::new(ns.sl, 1006u32),
+        "facetwin shearer (its position along the face)",
     );
-    b.identification(id, &sl, "facetwin shearer (its position along the face)");
-    let params = b.parameter_set(id, &sl);
     let direction = b.variable(
         &format!("{id}.ParameterSet.DrivingDirection"),
         QualifiedName::new(ns.sl, "DrivingDirection"),
