@@ -258,6 +258,10 @@ impl SoftFloor {
             let c = base.footprint.centroid_m;
             let (mut n, mut mx, mut my) = (0.0, 0.0, 0.0);
             for h in &base.colliders {
+                let Some(co) = world.colliders.get(*h) else {
+                    continue;
+                };
+                let at = co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
                 for pair in world.narrow_phase.contact_pairs_with(*h) {
                     let base_first = pair.collider1 == *h;
                     let other = if base_first {
@@ -268,10 +272,6 @@ impl SoftFloor {
                     if !self.floor.contains(&other) {
                         continue;
                     }
-                    let Some(co) = world.colliders.get(*h) else {
-                        continue;
-                    };
-                    let at = co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
                     for m in pair.solver_manifolds() {
                         let sub = if base_first {
                             m.subshape_pos1()
