@@ -2,7 +2,10 @@
 //! `face_timeseries.csv`, `cycles.csv`, `loop_timing.csv`, a study's export): a header, then
 //! rows cell by cell. Floats are written in their shortest form that reads back to the same
 //! `f64` (zmij), integers with itoa, text quoted only where CSV needs it; a NaN or a missing
-//! value is an empty cell. Every row must have the header's number of cells (the `csv` crate
+//! value is an empty cell. The writer itself never quotes (a number never needs it, and
+//! checking each of a run's hundreds of thousands of number cells cost a fifth of writing
+//! them): [`CsvTable::text`] and the header quote a cell themselves (RFC 4180: in double
+//! quotes, a quote doubled) where it holds a comma, a quote or a line break. Every row must have the header's number of cells (the `csv` crate
 //! checks it when the row ends).
 
 use super::OutputError;
@@ -19,6 +22,8 @@ pub struct CsvTable<W: Write> {
     path: PathBuf,
     float: zmij::Buffer,
     int: itoa::Buffer,
+    /// A quoted text cell as it is formed.
+    quoted: Vec<u8>,
 }
 
 impl CsvTable<File> {
@@ -42,15 +47,19 @@ impl<W: Write> CsvTable<W> {
     {
         let out = csv::WriterBuilder::new()
             .buffer_capacity(BUFFER_BYTES)
+            .quote_style(csv::QuoteStyle::Never)
             .from_writer(out);
         let mut table = Self {
             out,
             path: path.to_path_buf(),
             float: zmij::Buffer::new(),
             int: itoa::Buffer::new(),
+            quoted: Vec::new(),
         };
-        let r = table.out.write_record(header);
-        table.check(r)?;
+        for name in header {
+            table.text_bytes(name.as_ref())?;
+        }
+        table.end_row()?;
         Ok(table)
     }
 
@@ -95,7 +104,24 @@ impl<W: Write> CsvTable<W> {
 
     /// A text cell (quoted where it holds a comma, a quote or a line break).
     pub fn text(&mut self, s: &str) -> Result<(), OutputError> {
-        let r = self.out.write_field(s);
+        self.text_bytes(s.as_bytes())
+    }
+
+    fn text_bytes(&mut self, s: &[u8]) -> Result<(), OutputError> {
+        let r = if s.iter().any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r')) {
+            self.quoted.clear();
+            self.quoted.push(b'"');
+            for &b in s {
+                if b == b'"' {
+                    self.quoted.push(b'"');
+                }
+                self.quoted.push(b);
+            }
+            self.quoted.push(b'"');
+            self.out.write_field(&self.quoted)
+        } else {
+            self.out.write_field(s)
+        };
         self.check(r)
     }
 
@@ -117,5 +143,36 @@ impl<W: Write> CsvTable<W> {
             path,
             source: std::io::Error::new(e.error().kind(), e.error().to_string()),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CsvTable;
+    use std::path::Path;
+
+    /// The writer quotes nothing itself: header names and text that need quotes get them here
+    /// (and nothing else does), and the `csv` crate's reader reads every cell back.
+    #[test]
+    fn header_and_text_quoted_only_where_needed() {
+        let mut t = CsvTable::new(Vec::new(), Path::new("t.csv"), ["a", "b,c", "d\"e"]).unwrap();
+        t.f64(0.1).unwrap();
+        t.f64(f64::NAN).unwrap();
+        t.text("plain").unwrap();
+        t.end_row().unwrap();
+        t.int(-7).unwrap();
+        t.text("x,\"y\"\nz").unwrap();
+        t.f64(f64::NEG_INFINITY).unwrap();
+        t.end_row().unwrap();
+        let bytes = t.into_inner().unwrap();
+        assert_eq!(
+            std::str::from_utf8(&bytes).unwrap(),
+            "a,\"b,c\",\"d\"\"e\"\n0.1,,plain\n-7,\"x,\"\"y\"\"\nz\",-inf\n"
+        );
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        assert_eq!(r.headers().unwrap(), vec!["a", "b,c", "d\"e"]);
+        let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+        assert_eq!(rows[0], vec!["0.1", "", "plain"]);
+        assert_eq!(rows[1], vec!["-7", "x,\"y\"\nz", "-inf"]);
     }
 }
