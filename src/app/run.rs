@@ -232,8 +232,8 @@ pub fn load_face(
     Ok(cfg)
 }
 
-/// The run loop of `s` on `backend` in simulated time, then `DIR/timeseries.csv`,
-/// `DIR/metrics.json` and the log. The log target is opened before the run, so a missing
+/// The run loop of `s` on `backend` in simulated time, `DIR/timeseries.csv` written as it
+/// goes ([`sim::TimeseriesStream`]), then `DIR/metrics.json` and the log. The log target is opened before the run, so a missing
 /// viewer fails fast; when anything fails after that, the error is logged to `/events` and the
 /// logger is dropped before the error is returned: the `.rrd` is complete either way.
 fn run_on_backend(
@@ -270,21 +270,29 @@ fn loop_and_write(
     let mut clock = crate::backend::SimulatedClock {
         period_s: s.control_period_s,
     };
+    std::fs::create_dir_all(out).map_err(OutputError::io(out))?;
+    let mut csv = sim::TimeseriesStream::create(
+        &out.join("timeseries.csv"),
+        controllers.len(),
+        sim::true_disturbance_model(s),
+    )?;
     let outcome = sim::run_loop(
         &sim::LoopSettings::from_scenario(s),
         backend,
         &mut controllers,
         &mut clock,
         None,
-        &mut sim::NoSink,
+        &mut csv,
     );
+    let csv_written = csv.finish();
     let mut recording = outcome.recording;
     recording.form_true_disturbance(&sim::true_disturbance_model(s));
     let m = metrics::compute(&recording, &s.name, s.controller_kind.as_str());
     if let Some(logger) = logger {
         recording_log::log_recording(logger, &recording, &s.name)?;
     }
-    output::write_run(out, &recording, &m)?;
+    csv_written?;
+    output::write_json(&out.join("metrics.json"), &m)?;
     if let Some(trip) = outcome.trip {
         return Err(AppError::Stopped(format!(
             "{} stopped at sample {} (t = {:.3} s): {}; results up to there are in {}",

@@ -33,7 +33,7 @@ use crate::control::group::{ControlGroup, Demands, Measurement};
 use crate::control::{ControlOutput, Controller};
 use crate::reference::PointToPoint;
 use crate::scenario::Scenario;
-pub use record::{CylinderTrace, NoSink, Recording, SampleSink};
+pub use record::{CylinderTrace, NoSink, Recording, SampleSink, TimeseriesStream};
 
 /// What the loop needs besides the backend and the controllers.
 #[derive(Debug, Clone)]

@@ -56,20 +56,64 @@ impl CylinderTrace {
     /// The channels with their `timeseries.csv` column names (without the `c{i}_` prefix), in
     /// CSV order.
     pub fn columns(&self) -> [(&'static str, &Vec<f64>); 11] {
+        let values = [
+            &self.measured_m,
+            &self.position_m,
+            &self.velocity_m_s,
+            &self.velocity_est_m_s,
+            &self.accel_m_s2,
+            &self.accel_est_m_s2,
+            &self.command_v,
+            &self.cap_pressure_pa,
+            &self.rod_pressure_pa,
+            &self.disturbance_m_s3,
+            &self.disturbance_est_m_s3,
+        ];
+        std::array::from_fn(|i| (CSV_CHANNELS[i], values[i]))
+    }
+
+    /// Sample `k`'s cells in the order of [`CSV_CHANNELS`], with the true disturbance D
+    /// `disturbance_m_s3` given (it is formed after the run, see
+    /// [`Recording::form_true_disturbance`]).
+    fn cells(&self, k: usize, disturbance_m_s3: f64) -> [f64; 11] {
         [
-            ("measured_m", &self.measured_m),
-            ("position_m", &self.position_m),
-            ("velocity_m_s", &self.velocity_m_s),
-            ("velocity_est_m_s", &self.velocity_est_m_s),
-            ("accel_m_s2", &self.accel_m_s2),
-            ("accel_est_m_s2", &self.accel_est_m_s2),
-            ("command_v", &self.command_v),
-            ("cap_pressure_pa", &self.cap_pressure_pa),
-            ("rod_pressure_pa", &self.rod_pressure_pa),
-            ("disturbance_m_s3", &self.disturbance_m_s3),
-            ("disturbance_est_m_s3", &self.disturbance_est_m_s3),
+            self.measured_m[k],
+            self.position_m[k],
+            self.velocity_m_s[k],
+            self.velocity_est_m_s[k],
+            self.accel_m_s2[k],
+            self.accel_est_m_s2[k],
+            self.command_v[k],
+            self.cap_pressure_pa[k],
+            self.rod_pressure_pa[k],
+            disturbance_m_s3,
+            self.disturbance_est_m_s3[k],
         ]
     }
+}
+
+/// A cylinder's `timeseries.csv` columns, without the `c{i}_` prefix, in CSV order.
+pub const CSV_CHANNELS: [&str; 11] = [
+    "measured_m",
+    "position_m",
+    "velocity_m_s",
+    "velocity_est_m_s",
+    "accel_m_s2",
+    "accel_est_m_s2",
+    "command_v",
+    "cap_pressure_pa",
+    "rod_pressure_pa",
+    "disturbance_m_s3",
+    "disturbance_est_m_s3",
+];
+
+/// The header of `timeseries.csv` for `cylinders` cylinders.
+fn csv_header(cylinders: usize) -> Vec<String> {
+    let mut header = vec!["time_s".to_string(), "reference_m".to_string()];
+    for i in 1..=cylinders {
+        header.extend(CSV_CHANNELS.iter().map(|name| format!("c{i}_{name}")));
+    }
+    header
 }
 
 /// All channels of a run.
@@ -134,22 +178,13 @@ impl Recording {
     /// c{i}_rod_pressure_pa, c{i}_disturbance_m_s3, c{i}_disturbance_est_m_s3`; an estimate the
     /// controller does not make is an empty field. Numbers in their shortest round-trip form.
     pub fn write_csv(&self, path: &Path) -> Result<(), OutputError> {
-        let mut header = vec!["time_s".to_string(), "reference_m".to_string()];
-        for (i, c) in self.cylinders.iter().enumerate() {
-            header.extend(
-                c.columns()
-                    .iter()
-                    .map(|(name, _)| format!("c{}_{name}", i + 1)),
-            );
-        }
-        let mut t = CsvTable::create(path, &header)?;
-        let cols: Vec<_> = self.cylinders.iter().map(|c| c.columns()).collect();
+        let mut t = CsvTable::create(path, csv_header(self.cylinders.len()))?;
         for k in 0..self.len() {
             t.f64(self.time_s[k])?;
             t.f64(self.reference_m[k])?;
-            for c in &cols {
-                for (_, v) in c {
-                    t.f64(v[k])?;
+            for c in &self.cylinders {
+                for v in c.cells(k, c.disturbance_m_s3[k]) {
+                    t.f64(v)?;
                 }
             }
             t.end_row()?;
@@ -176,4 +211,107 @@ pub struct NoSink;
 
 impl SampleSink for NoSink {
     fn sample(&mut self, _rec: &Recording, _k: usize) {}
+}
+
+/// Rows a [`TimeseriesStream`] hands its writer thread at a time.
+const STREAM_CHUNK_ROWS: usize = 1024;
+
+/// `timeseries.csv` written while the run goes: a [`SampleSink`] that passes each sample's row
+/// to a writer thread, a chunk of rows at a time, so that formatting the numbers overlaps the
+/// simulation instead of following it. Each row's true disturbance D is formed with the model
+/// [`Recording::form_true_disturbance`] is given, so the file is byte for byte the one
+/// [`Recording::write_csv`] writes of the finished run; a run stopped early keeps its rows up
+/// to there.
+pub struct TimeseriesStream {
+    path: std::path::PathBuf,
+    model: PreparedModel,
+    row_cells: usize,
+    pending: Vec<f64>,
+    tx: Option<std::sync::mpsc::Sender<Vec<f64>>>,
+    writer: Option<std::thread::JoinHandle<Result<(), OutputError>>>,
+}
+
+impl TimeseriesStream {
+    /// Create `path` with its header for `cylinders` cylinders and start its writer; D of each
+    /// row is formed with `model`.
+    pub fn create(
+        path: &Path,
+        cylinders: usize,
+        model: PreparedModel,
+    ) -> Result<Self, OutputError> {
+        let mut table = CsvTable::create(path, csv_header(cylinders))?;
+        let row_cells = 2 + CSV_CHANNELS.len() * cylinders;
+        let (tx, rx) = std::sync::mpsc::channel::<Vec<f64>>();
+        let writer = std::thread::Builder::new()
+            .name("timeseries.csv".into())
+            .spawn(move || {
+                for chunk in rx {
+                    for row in chunk.chunks_exact(row_cells) {
+                        for &v in row {
+                            table.f64(v)?;
+                        }
+                        table.end_row()?;
+                    }
+                }
+                table.flush()
+            })
+            .map_err(OutputError::io(path))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            model,
+            row_cells,
+            pending: Vec::with_capacity(STREAM_CHUNK_ROWS * row_cells),
+            tx: Some(tx),
+            writer: Some(writer),
+        })
+    }
+
+    /// Write the rows still pending and wait until the file is complete; the writer's error,
+    /// if it had one.
+    pub fn finish(mut self) -> Result<(), OutputError> {
+        self.send();
+        self.tx = None;
+        match self.writer.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(written)) => written,
+            Some(Err(_)) => Err(OutputError::Io {
+                path: self.path.clone(),
+                source: std::io::Error::other("the writer thread panicked"),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    fn send(&mut self) {
+        if self.pending.is_empty() {
+            return;
+        }
+        let chunk = std::mem::replace(
+            &mut self.pending,
+            Vec::with_capacity(STREAM_CHUNK_ROWS * self.row_cells),
+        );
+        // A writer that stopped did so on an error, which `finish` returns.
+        if self.tx.as_ref().is_some_and(|tx| tx.send(chunk).is_err()) {
+            self.tx = None;
+        }
+    }
+}
+
+impl SampleSink for TimeseriesStream {
+    fn sample(&mut self, rec: &Recording, k: usize) {
+        self.pending.push(rec.time_s[k]);
+        self.pending.push(rec.reference_m[k]);
+        for c in &rec.cylinders {
+            let d = self.model.lumped_disturbance_m_s3(
+                c.position_m[k],
+                c.velocity_m_s[k],
+                c.accel_m_s2[k],
+                c.jerk_m_s3[k],
+                c.command_v[k],
+            );
+            self.pending.extend_from_slice(&c.cells(k, d));
+        }
+        if self.pending.len() >= STREAM_CHUNK_ROWS * self.row_cells {
+            self.send();
+        }
+    }
 }
