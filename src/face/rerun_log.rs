@@ -405,9 +405,9 @@ impl RerunObserver {
 
 /// The viewer layout of a face run: the 3D face beside tabs of the first group's ram strokes
 /// against their references, their errors, their leg pressures, and the straightness per cycle.
-pub fn blueprint(sim: &FaceSim) -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs};
-    use rerun::blueprint::{TimeSeriesView, Vertical};
+pub fn blueprint(sim: &FaceSim) -> re_sdk::blueprint::Blueprint {
+    use re_sdk::blueprint::{Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs};
+    use re_sdk::blueprint::{TimeSeriesView, Vertical};
     let group: Vec<usize> = sim.sequencer.groups.first().cloned().unwrap_or_default();
     let names: Vec<String> = group.iter().map(|i| i.to_string()).collect();
     let channels = |suffixes: &[&str]| -> Vec<String> {

@@ -21,7 +21,7 @@ pub enum LogError {
         /// The file.
         path: PathBuf,
         /// rerun's reason.
-        source: rerun::RecordingStreamError,
+        source: re_sdk::RecordingStreamError,
     },
     /// The gRPC address is not a valid rerun proxy URL.
     #[error("{url}: not a rerun viewer address: {source}")]
@@ -29,7 +29,7 @@ pub enum LogError {
         /// The URL built from the address.
         url: String,
         /// rerun's reason.
-        source: rerun::RecordingStreamError,
+        source: re_sdk::RecordingStreamError,
     },
     /// No viewer answered at the address within the connect timeout.
     #[error("{url}: no rerun viewer answered ({message}); start one with `rerun` first")]
@@ -45,7 +45,7 @@ pub enum LogError {
         /// The entity path.
         entity: String,
         /// rerun's reason.
-        source: rerun::RecordingStreamError,
+        source: re_sdk::RecordingStreamError,
     },
     /// A column of values for one entity could not be serialised.
     #[error("{entity}: cannot serialise the column: {source}")]
@@ -53,7 +53,7 @@ pub enum LogError {
         /// The entity path.
         entity: String,
         /// rerun's reason.
-        source: rerun::SerializationError,
+        source: re_sdk::SerializationError,
     },
     /// A value handed to the logger is unusable (non-finite pose, bad mesh index, ...).
     #[error("{entity}: {reason}")]

@@ -54,8 +54,8 @@ impl Pose {
     }
 
     /// The rotation, normalised, as rerun's quaternion.
-    pub(crate) fn rerun_quaternion(&self) -> rerun::Quaternion {
-        rerun::Quaternion::from_xyzw(self.rotation().normalize().to_array())
+    pub(crate) fn rerun_quaternion(&self) -> re_sdk_types::datatypes::Quaternion {
+        re_sdk_types::datatypes::Quaternion::from_xyzw(self.rotation().normalize().to_array())
     }
 
     /// `self · other` (apply `other` first).

@@ -1,4 +1,4 @@
-//! [`RunLogger`]: the one owner of a `rerun::RecordingStream`, writing a `.rrd` file or
+//! [`RunLogger`]: the one owner of a rerun `re_sdk::RecordingStream`, writing a `.rrd` file or
 //! streaming to a live viewer.
 //!
 //! The file sink writes the `.rrd` footer (its chunk manifest) only when the stream is dropped,
@@ -10,6 +10,7 @@
 use super::error::LogError;
 use super::pose::Pose;
 use super::shape::Shape;
+use re_sdk_types::{archetypes, components};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -38,7 +39,7 @@ impl LogTarget {
     pub fn connect_url(&self) -> Option<String> {
         match self {
             LogTarget::File(_) => None,
-            LogTarget::Connect(None) => Some(rerun::DEFAULT_CONNECT_URL.to_owned()),
+            LogTarget::Connect(None) => Some(re_sdk::DEFAULT_CONNECT_URL.to_owned()),
             LogTarget::Connect(Some(addr)) if addr.contains("://") => Some(addr.clone()),
             LogTarget::Connect(Some(addr)) => Some(format!("rerun+http://{addr}/proxy")),
         }
@@ -61,7 +62,7 @@ impl LogTarget {
 /// data).
 #[derive(Debug)]
 pub struct RunLogger {
-    stream: rerun::RecordingStream,
+    stream: re_sdk::RecordingStream,
     target: LogTarget,
 }
 
@@ -71,10 +72,10 @@ impl RunLogger {
     /// For [`LogTarget::Connect`] this waits up to [`CONNECT_TIMEOUT`] for the viewer and
     /// fails with [`LogError::Connect`] when none answers.
     pub fn new(app_id: &str, target: &LogTarget) -> Result<Self, LogError> {
-        let app = rerun::ApplicationId::try_new(app_id).map_err(|_| LogError::AppId {
+        let app = re_sdk::ApplicationId::try_new(app_id).map_err(|_| LogError::AppId {
             app_id: app_id.to_owned(),
         })?;
-        let builder = rerun::RecordingStreamBuilder::new(app);
+        let builder = re_sdk::RecordingStreamBuilder::new(app);
         let stream = match target {
             LogTarget::File(path) => builder.save(path).map_err(|source| LogError::Create {
                 path: path.clone(),
@@ -99,13 +100,13 @@ impl RunLogger {
             stream,
             target: target.clone(),
         };
-        logger.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        logger.log_static("/", &archetypes::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         Ok(logger)
     }
 
     /// A gRPC stream connects lazily: push a flush through it to learn whether a viewer is
     /// there (the flush fails once the connect attempt outlasts rerun's own 5 s limit).
-    fn await_viewer(stream: &rerun::RecordingStream, url: &str) -> Result<(), LogError> {
+    fn await_viewer(stream: &re_sdk::RecordingStream, url: &str) -> Result<(), LogError> {
         stream
             .flush_with_timeout(CONNECT_TIMEOUT)
             .map_err(|e| LogError::Connect {
@@ -148,15 +149,15 @@ impl RunLogger {
                 format!("body_from_shape {body_from_shape:?} is not a valid pose"),
             ));
         }
-        let colour = rerun::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
+        let colour = components::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
         match shape {
             Shape::Box { half_extents_m } => self.log_static(
                 entity,
-                &rerun::Boxes3D::from_half_sizes([*half_extents_m])
+                &archetypes::Boxes3D::from_half_sizes([*half_extents_m])
                     .with_centers([body_from_shape.translation_m])
                     .with_quaternions([body_from_shape.rerun_quaternion()])
                     .with_colors([colour])
-                    .with_fill_mode(rerun::FillMode::Solid),
+                    .with_fill_mode(components::FillMode::Solid),
             ),
             Shape::Cylinder {
                 radius_m,
@@ -167,11 +168,14 @@ impl RunLogger {
                     .then(&Pose::from_parts(glam::Vec3::ZERO, axis.rotation_from_z()));
                 self.log_static(
                     entity,
-                    &rerun::Cylinders3D::from_lengths_and_radii([2.0 * half_length_m], [*radius_m])
-                        .with_centers([body_from_shape.translation_m])
-                        .with_quaternions([along_axis.rerun_quaternion()])
-                        .with_colors([colour])
-                        .with_fill_mode(rerun::FillMode::Solid),
+                    &archetypes::Cylinders3D::from_lengths_and_radii(
+                        [2.0 * half_length_m],
+                        [*radius_m],
+                    )
+                    .with_centers([body_from_shape.translation_m])
+                    .with_quaternions([along_axis.rerun_quaternion()])
+                    .with_colors([colour])
+                    .with_fill_mode(components::FillMode::Solid),
                 )
             }
             Shape::Mesh {
@@ -179,9 +183,12 @@ impl RunLogger {
                 triangles,
             } => self.log_static(
                 entity,
-                &rerun::Mesh3D::new(Shape::mesh_vertices_in_body_m(vertices_m, &body_from_shape))
-                    .with_triangle_indices(triangles.iter().copied())
-                    .with_albedo_factor(*colour),
+                &archetypes::Mesh3D::new(Shape::mesh_vertices_in_body_m(
+                    vertices_m,
+                    &body_from_shape,
+                ))
+                .with_triangle_indices(triangles.iter().copied())
+                .with_albedo_factor(*colour),
             ),
         }
     }
@@ -204,7 +211,7 @@ impl RunLogger {
         // other transform fields in every row, about twice the cost; bodies never set those.
         self.log(
             entity,
-            &rerun::Transform3D::update_fields()
+            &archetypes::Transform3D::update_fields()
                 .with_translation(world_from_body.translation_m)
                 .with_quaternion(world_from_body.rerun_quaternion()),
         )
@@ -213,7 +220,7 @@ impl RunLogger {
     /// Log one sample of a scalar series at the current time. The unit is in the entity's
     /// last path part (`.../stroke_m`). NaN is logged as is (a gap in the plot).
     pub fn log_scalar(&self, entity: &str, value: f64) -> Result<(), LogError> {
-        self.log(entity, &rerun::Scalars::single(value))
+        self.log(entity, &archetypes::Scalars::single(value))
     }
 
     /// Log one sample of each `(entity, value)` series at the current time.
@@ -233,7 +240,7 @@ impl RunLogger {
         values: &[f64],
     ) -> Result<(), LogError> {
         check_series(entity, "scalar", times_s, steps, values.len())?;
-        let columns = rerun::Scalars::new(values.iter().copied()).columns_of_unit_batches();
+        let columns = archetypes::Scalars::new(values.iter().copied()).columns_of_unit_batches();
         self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
     }
 
@@ -247,7 +254,7 @@ impl RunLogger {
         translations_m: &[[f32; 3]],
     ) -> Result<(), LogError> {
         check_series(entity, "translation", times_s, steps, translations_m.len())?;
-        let columns = rerun::Transform3D::update_fields()
+        let columns = archetypes::Transform3D::update_fields()
             .with_many_translation(translations_m.iter().copied())
             .columns_of_unit_batches();
         self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
@@ -270,7 +277,7 @@ impl RunLogger {
                 format!("world_from_body {bad:?} is not a valid pose"),
             ));
         }
-        let columns = rerun::Transform3D::update_fields()
+        let columns = archetypes::Transform3D::update_fields()
             .with_many_translation(poses.iter().map(|p| p.translation_m))
             .with_many_quaternion(poses.iter().map(Pose::rerun_quaternion))
             .columns_of_unit_batches();
@@ -279,11 +286,11 @@ impl RunLogger {
 
     /// Send a viewer layout (a rerun blueprint) with the recording, active at once and the
     /// default for the application id: a `.rrd` then opens arranged as `blueprint` says.
-    pub fn send_blueprint(&self, blueprint: &rerun::blueprint::Blueprint) -> Result<(), LogError> {
+    pub fn send_blueprint(&self, blueprint: &re_sdk::blueprint::Blueprint) -> Result<(), LogError> {
         blueprint
             .send(
                 &self.stream,
-                rerun::blueprint::BlueprintActivation {
+                re_sdk::blueprint::BlueprintActivation {
                     make_active: true,
                     make_default: true,
                 },
@@ -311,12 +318,12 @@ impl RunLogger {
                 "line strip has a non-finite point".to_owned(),
             ));
         }
-        let colour = rerun::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
+        let colour = components::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
         self.log_static(
             entity,
-            &rerun::LineStrips3D::update_fields().with_colors([colour]),
+            &archetypes::LineStrips3D::update_fields().with_colors([colour]),
         )?;
-        let columns = rerun::LineStrips3D::update_fields()
+        let columns = archetypes::LineStrips3D::update_fields()
             .with_strips(strips_m.iter().map(|s| s.iter().copied()))
             .columns_of_unit_batches();
         self.send_columns(entity, times_s, steps, serialized(entity, columns)?)
@@ -327,11 +334,11 @@ impl RunLogger {
         entity: &str,
         times_s: &[f64],
         steps: &[i64],
-        columns: impl IntoIterator<Item = rerun::SerializedComponentColumn>,
+        columns: impl IntoIterator<Item = re_sdk::SerializedComponentColumn>,
     ) -> Result<(), LogError> {
         let sim_time =
-            rerun::TimeColumn::new_duration_secs(SIM_TIME_TIMELINE, times_s.iter().copied());
-        let step = rerun::TimeColumn::new_sequence(STEP_TIMELINE, steps.iter().copied());
+            re_sdk::log::TimeColumn::new_duration_secs(SIM_TIME_TIMELINE, times_s.iter().copied());
+        let step = re_sdk::log::TimeColumn::new_sequence(STEP_TIMELINE, steps.iter().copied());
         self.stream
             .send_columns(entity, [sim_time, step], columns)
             .map_err(|source| LogError::Log {
@@ -354,22 +361,22 @@ impl RunLogger {
                 "line strip has a non-finite point".to_owned(),
             ));
         }
-        let colour = rerun::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
+        let colour = components::Color::from_unmultiplied_rgba(rgba[0], rgba[1], rgba[2], rgba[3]);
         self.log(
             entity,
-            &rerun::LineStrips3D::new([points_m.iter().copied()]).with_colors([colour]),
+            &archetypes::LineStrips3D::new([points_m.iter().copied()]).with_colors([colour]),
         )
     }
 
     /// Log a text event at the current time (a run error, a state-machine transition), at
     /// rerun's `INFO` level.
     pub fn log_text(&self, entity: &str, text: &str) -> Result<(), LogError> {
-        self.log_text_at_level(entity, text, rerun::TextLogLevel::INFO)
+        self.log_text_at_level(entity, text, components::TextLogLevel::INFO)
     }
 
     /// Log a text event at the current time with a level: `"ERROR"`, `"WARN"`, `"INFO"`, ...
     pub fn log_text_at_level(&self, entity: &str, text: &str, level: &str) -> Result<(), LogError> {
-        self.log(entity, &rerun::TextLog::new(text).with_level(level))
+        self.log(entity, &archetypes::TextLog::new(text).with_level(level))
     }
 
     /// Send everything pending and close the target; for a file this writes the footer.
@@ -389,7 +396,7 @@ impl RunLogger {
         // and joins its writer thread before this returns.
     }
 
-    fn log(&self, entity: &str, data: &impl rerun::AsComponents) -> Result<(), LogError> {
+    fn log(&self, entity: &str, data: &impl re_sdk::AsComponents) -> Result<(), LogError> {
         self.stream
             .log(entity, data)
             .map_err(|source| LogError::Log {
@@ -398,7 +405,7 @@ impl RunLogger {
             })
     }
 
-    fn log_static(&self, entity: &str, data: &impl rerun::AsComponents) -> Result<(), LogError> {
+    fn log_static(&self, entity: &str, data: &impl re_sdk::AsComponents) -> Result<(), LogError> {
         self.stream
             .log_static(entity, data)
             .map_err(|source| LogError::Log {
@@ -432,7 +439,7 @@ fn check_series(
 /// The columns of a series, or the serialisation error naming `entity`.
 fn serialized<T>(
     entity: &str,
-    columns: Result<T, rerun::SerializationError>,
+    columns: Result<T, re_sdk::SerializationError>,
 ) -> Result<T, LogError> {
     columns.map_err(|source| LogError::Serialize {
         entity: entity.to_owned(),
