@@ -148,9 +148,10 @@ fn standalone_run_reads_back_equal_to_its_csv() {
 fn run_failing_after_logging_leaves_a_complete_rrd() {
     let dir = tempfile::tempdir().expect("tempdir");
     let scenario = short_scenario(dir.path());
-    // The output folder is a file: writing the CSV fails after the whole run was logged.
-    let blocked = dir.path().join("not_a_folder");
-    std::fs::write(&blocked, "").expect("write file");
+    // `metrics.json` is a folder: writing it fails after the whole run was logged (and its
+    // `timeseries.csv` written).
+    let blocked = dir.path().join("blocked");
+    std::fs::create_dir_all(blocked.join("metrics.json")).expect("create folder");
     let rrd = dir.path().join("failed.rrd");
     let err = run_scenario(
         &scenario,
@@ -158,8 +159,9 @@ fn run_failing_after_logging_leaves_a_complete_rrd() {
         None,
         Some(&LogTarget::File(rrd.clone())),
     )
-    .expect_err("writing into a file must fail");
+    .expect_err("writing metrics.json onto a folder must fail");
     assert!(matches!(err, AppError::Output(_)), "{err}");
+    assert!(err.to_string().contains("metrics.json"), "{err}");
     if !rerun_sdk_available() {
         return;
     }
@@ -170,6 +172,32 @@ fn run_failing_after_logging_leaves_a_complete_rrd() {
     args.extend(["--text", "/events", "--text-contains", "cannot write"].map(String::from));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let (ok, text) = rrd_check(&rrd, &args);
+    assert_all_passed(ok, &text);
+}
+
+/// An output folder that cannot be made fails the run before it starts (`timeseries.csv` is
+/// written as the run goes), naming the folder; the log still closes complete (its footer
+/// written).
+#[test]
+fn an_output_folder_that_is_a_file_fails_before_the_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = short_scenario(dir.path());
+    let blocked = dir.path().join("not_a_folder");
+    std::fs::write(&blocked, "").expect("write file");
+    let rrd = dir.path().join("early.rrd");
+    let err = run_scenario(
+        &scenario,
+        &blocked,
+        None,
+        Some(&LogTarget::File(rrd.clone())),
+    )
+    .expect_err("writing into a file must fail");
+    assert!(matches!(err, AppError::Output(_)), "{err}");
+    assert!(err.to_string().contains("not_a_folder"), "{err}");
+    if !rerun_sdk_available() {
+        return;
+    }
+    let (ok, text) = rrd_check(&rrd, &["--verify-only"]);
     assert_all_passed(ok, &text);
 }
 
