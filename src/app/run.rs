@@ -284,9 +284,8 @@ fn loop_and_write(
         None,
         &mut csv,
     );
-    let csv_written = csv.finish();
     let mut recording = outcome.recording;
-    recording.form_true_disturbance(&sim::true_disturbance_model(s));
+    let csv_written = csv.finish(&mut recording);
     let m = metrics::compute(&recording, &s.name, s.controller_kind.as_str());
     if let Some(logger) = logger {
         recording_log::log_recording(logger, &recording, &s.name)?;

@@ -218,13 +218,16 @@ const STREAM_CHUNK_ROWS: usize = 1024;
 
 /// `timeseries.csv` written while the run goes: a [`SampleSink`] that passes each sample's row
 /// to a writer thread, a chunk of rows at a time, so that formatting the numbers overlaps the
-/// simulation instead of following it. Each row's true disturbance D is formed with the model
-/// [`Recording::form_true_disturbance`] is given, so the file is byte for byte the one
+/// simulation instead of following it. Each row's true disturbance D is formed as it is
+/// recorded, with the model [`Recording::form_true_disturbance`] would be given, and kept for
+/// the recording ([`TimeseriesStream::finish`]), so the file is byte for byte the one
 /// [`Recording::write_csv`] writes of the finished run; a run stopped early keeps its rows up
 /// to there.
 pub struct TimeseriesStream {
     path: std::path::PathBuf,
     model: PreparedModel,
+    /// D of every sample so far, per cylinder [m/s³].
+    disturbance_m_s3: Vec<Vec<f64>>,
     row_cells: usize,
     pending: Vec<f64>,
     tx: Option<std::sync::mpsc::Sender<Vec<f64>>>,
@@ -259,6 +262,7 @@ impl TimeseriesStream {
         Ok(Self {
             path: path.to_path_buf(),
             model,
+            disturbance_m_s3: vec![Vec::new(); cylinders],
             row_cells,
             pending: Vec::with_capacity(STREAM_CHUNK_ROWS * row_cells),
             tx: Some(tx),
@@ -266,11 +270,15 @@ impl TimeseriesStream {
         })
     }
 
-    /// Write the rows still pending and wait until the file is complete; the writer's error,
-    /// if it had one.
-    pub fn finish(mut self) -> Result<(), OutputError> {
+    /// Write the rows still pending and wait until the file is complete. Puts the true
+    /// disturbance D of every sample into `rec` (the recording the stream watched, what
+    /// [`Recording::form_true_disturbance`] would form); the writer's error, if it had one.
+    pub fn finish(mut self, rec: &mut Recording) -> Result<(), OutputError> {
         self.send();
         self.tx = None;
+        for (c, d) in rec.cylinders.iter_mut().zip(&mut self.disturbance_m_s3) {
+            c.disturbance_m_s3 = std::mem::take(d);
+        }
         match self.writer.take().map(std::thread::JoinHandle::join) {
             Some(Ok(written)) => written,
             Some(Err(_)) => Err(OutputError::Io {
@@ -300,7 +308,7 @@ impl SampleSink for TimeseriesStream {
     fn sample(&mut self, rec: &Recording, k: usize) {
         self.pending.push(rec.time_s[k]);
         self.pending.push(rec.reference_m[k]);
-        for c in &rec.cylinders {
+        for (c, ds) in rec.cylinders.iter().zip(&mut self.disturbance_m_s3) {
             let d = self.model.lumped_disturbance_m_s3(
                 c.position_m[k],
                 c.velocity_m_s[k],
@@ -308,6 +316,7 @@ impl SampleSink for TimeseriesStream {
                 c.jerk_m_s3[k],
                 c.command_v[k],
             );
+            ds.push(d);
             self.pending.extend_from_slice(&c.cells(k, d));
         }
         if self.pending.len() >= STREAM_CHUNK_ROWS * self.row_cells {
